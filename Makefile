@@ -40,7 +40,7 @@ check-generated: $(PRIMS)/.stamp
 	$(PY) -m hicgen.cli generate --config $(CONFIG) --primitives $(PRIMS) --out build/$(ROBOT)/regen
 	diff -r $(GEN) build/$(ROBOT)/regen && echo "generated/$(ROBOT) is up to date"
 
-test: $(PRIMS)/.stamp
+test: check-generated
 	$(PY) -m pytest -q; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$rc
 
 demo: $(VENV_STAMP)

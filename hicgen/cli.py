@@ -17,6 +17,15 @@ def _export(args) -> None:
     print(f"exported {len(paths)} primitives of {cfg.name} to {args.out}")
 
 
+def _generate(args) -> None:
+    from hicgen.codegen.generate import generate
+
+    cfg = load_robot_config(args.config)
+    manifest = generate(cfg, Path(args.primitives), Path(args.out))
+    counts = ", ".join(f"{k} {v['n_instructions']}" for k, v in manifest["functions"].items())
+    print(f"generated {args.out} ({len(manifest['files'])} files); SX instructions: {counts}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hicgen", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -26,6 +35,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--exporter", default="build/exporter/hicgen-export")
     p.set_defaults(func=_export)
+
+    p = sub.add_parser("generate", help="derive the law and generate the C controller")
+    p.add_argument("--config", required=True)
+    p.add_argument("--primitives", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=_generate)
 
     args = parser.parse_args(argv)
     try:

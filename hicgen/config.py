@@ -32,6 +32,28 @@ class Frames:
         return tuple(dict.fromkeys(names))
 
 
+# Runtime parameters of the generated controller: (name, size, lower bound, strict, doc).
+# size "n" = number of joints. Defaults come from the config's [controller] table.
+CONTROLLER_FIELDS = (
+    ("dt", 1, 0.0, True, "control period (s)"),
+    ("velocity_alpha", 1, 0.0, True, "exponential smoothing factor of the velocity estimate, in (0, 1]"),
+    ("K", 6, 0.0, False, "impedance stiffness x, y, z, psi, theta, phi"),
+    ("D", 6, 0.0, False, "impedance damping"),
+    ("c", 3, 0.0, False, "inverse apparent mass on the measured force (x, y, z)"),
+    ("K_f", 3, 0.0, False, "direct force gain (x, y, z)"),
+    ("B_f", 3, 0.0, False, "force-loop velocity damping (x, y, z)"),
+    ("null_gains", 4, None, False, "k_z, k_att, k_d, z_offset of the null-space task"),
+    ("approach_K_p", "n", 0.0, False, "approach joint stiffness"),
+    ("approach_K_d", "n", 0.0, False, "approach joint damping"),
+    ("tau_rate_max", 1, None, False, "torque rate limit (Nm/s), <= 0 disables"),
+    ("cos_min", 1, 0.0, True, "Euler guard: cos(theta) of E under this is a fault"),
+    ("pivot_min", 1, 0.0, True, "LDL pivot bound of J_S B^-1 J_S^T for the damped fallback"),
+    ("mu_fallback", 1, 0.0, True, "damping added to J_S B^-1 J_S^T in the fallback"),
+    ("s_rate", 1, 0.0, True, "max rate of the selection s (1/s)"),
+    ("safe_damping", 1, 0.0, False, "joint braking gain on a fault (1/s)"),
+)
+
+
 @dataclasses.dataclass(frozen=True)
 class RobotConfig:
     path: Path
@@ -41,6 +63,11 @@ class RobotConfig:
     gravity_compensated_by_robot: bool
     torque_limits: tuple[float, ...]
     frames: Frames
+    controller: dict[str, tuple[float, ...]]
+
+    @property
+    def n(self) -> int:
+        return len(self.torque_limits)
 
 
 def _get(table: dict, key: str, kind, where: str, path: Path):
@@ -99,6 +126,7 @@ def load_robot_config(path: str | Path) -> RobotConfig:
     if not torque_limits or any(t <= 0.0 for t in torque_limits):
         raise ConfigError(f"{path}: field 'robot.torque_limits' must be a non-empty list of positive numbers")
 
+    controller = _controller(_section(data, "controller", path), len(torque_limits), path)
     names = {}
     for key in ("base", "sensor", "end_effector", "null_space_position", "null_space_attitude"):
         names[key] = _get(frames, key, str, "frames.", path)
@@ -114,4 +142,23 @@ def load_robot_config(path: str | Path) -> RobotConfig:
             b_p_ws=_vector(ws, "position", 3, "frames.ws.", path),
             b_rpy_ws=_vector(ws, "rpy", 3, "frames.ws.", path),
         ),
+        controller=controller,
     )
+
+
+def _controller(table: dict, n: int, path: Path) -> dict[str, tuple[float, ...]]:
+    out = {}
+    for name, size, lower, strict, doc in CONTROLLER_FIELDS:
+        size = n if size == "n" else size
+        value = (float(_get(table, name, float, "controller.", path)),) if size == 1 else \
+            _vector(table, name, size, "controller.", path)
+        if lower is not None and any(v < lower or (strict and v == lower) for v in value):
+            bound = f"> {lower}" if strict else f">= {lower}"
+            raise ConfigError(f"{path}: field 'controller.{name}' ({doc}) must be {bound}, got {value}")
+        out[name] = value
+    if out["velocity_alpha"][0] > 1.0:
+        raise ConfigError(f"{path}: field 'controller.velocity_alpha' must be in (0, 1], got {out['velocity_alpha'][0]}")
+    unknown = sorted(set(table) - {f[0] for f in CONTROLLER_FIELDS})
+    if unknown:
+        raise ConfigError(f"{path}: unknown field(s) in [controller]: {', '.join(unknown)}")
+    return out

@@ -1,0 +1,302 @@
+"""The MuJoCo twin: the configured robot, from the same URDF as Pinocchio, plus the table scene.
+
+Robot: `mujoco.MjSpec` loads cfg.urdf with `fusestatic` off, so every URDF link (sensor plate,
+sensor, hand, contact point) stays a body, and `inertiafromgeom` off, so the URDF inertials are the
+only masses (geoms added here never change the dynamics). The base link sits at the world origin
+with identity orientation (b = world). Joint damping, friction and armature are zero, as in the
+URDF; no gravcomp. Each joint gets a `motor` (gear 1, ctrlrange = ±cfg.torque_limits).
+
+Scene (SceneParams): a table box whose top face is the ws plane (z_ws up, pose b_p_ws, b_rpy_ws
+from cfg.frames), a thin box object on it with a free joint, and a flat square pad on the
+end-effector body E whose bottom face contains E's origin (z_E points back up the tool). Only
+explicit contact pairs collide: pad-object, object-table, pad-table; every other geom has
+contype = conaffinity = 0 (robot link capsules are visual only, group 1).
+
+Contact model: solref = (timeconst, dampratio) (positive form: MuJoCo scales the spring to the
+bodies' effective mass, so the damping ratio stays ~1 whatever presses), solimp with
+dmin = dmax (impedance independent of depth, so the contact is a linear spring). With the
+defaults (timeconst 0.02 s, dampratio 1, d = 0.9), measured by `measure_contact_stiffness`
+(hand held kinematically, tool down, pressing the object onto the table at several depths):
+the environment seen by E, pad-object and object-table in series, has k_e ≈ 1.1e4 N/m
+(see tests/test_twin.py for the measured value and its bounds).
+
+F/T sign (checked numerically in tests/test_twin.py): MuJoCo's `force`/`torque` sensors on the
+site S of the hand body report the wrench the PARENT (sensor body) exerts on the CHILD subtree
+(the hand), in S axes, torque about S's origin. A hanging hand at rest reads f = −m s_g (pointing
+up). The law's w_meas (docs/law.md, F/T payload compensation) is the wrench the hand applies to the
+sensor, hence w_meas = −[force; torque] (`ft_reading_to_w_meas`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tempfile
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hicgen.config import RobotConfig
+
+TABLE_GEOM = "table"
+OBJECT_BODY = "object"
+OBJECT_GEOM = "object"
+PAD_GEOM = "hand_pad"
+FT_SITE = "ft_site"
+FT_FORCE_SENSOR = "ft_force"
+FT_TORQUE_SENSOR = "ft_torque"
+WS_SITE = "ws"
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneParams:
+    """Scene values not in the robot config (SI units; positions in ws, z_ws up)."""
+
+    timestep: float = 1e-3  # physics step (s); the control loop runs at 1 kHz
+    integrator: str = "implicitfast"  # mjtIntegrator name without the mjINT_ prefix
+    cone: str = "elliptic"  # friction cone: "elliptic" or "pyramidal"
+    table_size: tuple[float, float, float] = (0.6, 0.8, 0.04)  # along x_ws, y_ws, thickness
+    table_edge_x_ws: float = 0.15  # x_ws of the table border the object is dragged over (+x side)
+    table_center_y_ws: float = 0.0
+    object_size: tuple[float, float, float] = (0.150, 0.100, 0.003)  # thin box, x, y, z
+    object_mass: float = 0.1
+    object_xy_ws: tuple[float, float] = (0.0, 0.0)  # initial centre; it starts resting on the top
+    pad_size: tuple[float, float, float] = (0.05, 0.05, 0.005)  # flat box on E, x, y, thickness
+    contact_solref: tuple[float, float] = (0.02, 1.0)  # (timeconst s, dampratio)
+    contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.9, 0.001, 0.5, 2.0)
+    friction_hand_object: float = 1.0  # must exceed friction_object_table or the object stays
+    friction_object_table: float = 0.3
+    friction_hand_table: float = 1.0
+    link_radius: float = 0.03  # visual capsules between joint origins
+
+
+def b_R_ws(cfg: RobotConfig) -> np.ndarray:
+    """Table rotation in the base, URDF rpy convention Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = cfg.frames.b_rpy_ws
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return Rz @ Ry @ Rx
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
+    return q
+
+
+def _ws_to_b(cfg: RobotConfig, ws_p) -> np.ndarray:
+    return np.array(cfg.frames.b_p_ws) + b_R_ws(cfg) @ np.asarray(ws_p, dtype=float)
+
+
+def _robot_spec(cfg: RobotConfig) -> mujoco.MjSpec:
+    """The URDF as an MjSpec: no body fusion, URDF inertials only, base at the world origin."""
+    spec = mujoco.MjSpec.from_file(str(cfg.urdf))
+    spec.compiler.fusestatic = False
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    base = spec.body(cfg.frames.base)
+    if base is None or base.parent.name != "world":
+        raise ValueError(f"{cfg.urdf}: frames.base {cfg.frames.base!r} is not the root link")
+    if np.any(base.pos != 0.0) or np.any(base.quat != (1.0, 0.0, 0.0, 0.0)):
+        raise ValueError(f"{cfg.urdf}: root link {cfg.frames.base!r} must be at the world origin")
+    return spec
+
+
+def _add_link_visuals(base: mujoco.MjsBody, radius: float) -> None:
+    """A capsule from each body's origin to each child's origin (cylinder into a leaf body)."""
+    for child in base.bodies:
+        offset = np.array(child.pos)
+        if np.linalg.norm(offset) > 1e-9:
+            kind = mujoco.mjtGeom.mjGEOM_CAPSULE if child.bodies else mujoco.mjtGeom.mjGEOM_CYLINDER
+            base.add_geom(name=f"visual_{child.name}", type=kind, size=[radius, 0.0, 0.0],
+                          fromto=[0.0, 0.0, 0.0, *offset], contype=0, conaffinity=0, group=1,
+                          rgba=[0.9, 0.5, 0.1, 1.0])
+        _add_link_visuals(child, radius)
+
+
+def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjSpec:
+    """Robot from cfg.urdf + table, thin object, hand pad, F/T site and sensors, joint motors."""
+    scene = scene or SceneParams()
+    spec = _robot_spec(cfg)
+    spec.modelname = f"{cfg.name}_twin"
+    spec.option.timestep = scene.timestep
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{scene.integrator.upper()}")
+    spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{scene.cone.upper()}")
+    joints = [j.name for j in spec.joints]  # only the URDF's joints exist at this point
+
+    _add_link_visuals(spec.body(cfg.frames.base), scene.link_radius)
+
+    world, R = spec.worldbody, b_R_ws(cfg)
+    q_ws = _quat(R)
+    world.add_site(name=WS_SITE, pos=list(cfg.frames.b_p_ws), quat=q_ws, size=[0.01, 0, 0], group=2)
+    tx, ty, tz = scene.table_size
+    world.add_geom(name=TABLE_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[tx / 2, ty / 2, tz / 2],
+                   pos=_ws_to_b(cfg, (scene.table_edge_x_ws - tx / 2, scene.table_center_y_ws, -tz / 2)),
+                   quat=q_ws, contype=0, conaffinity=0, rgba=[0.6, 0.6, 0.6, 1.0])
+
+    ox, oy, oz = scene.object_size
+    obj = world.add_body(name=OBJECT_BODY, pos=_ws_to_b(cfg, (*scene.object_xy_ws, oz / 2)), quat=q_ws,
+                         mass=scene.object_mass, explicitinertial=True,
+                         inertia=[scene.object_mass / 12 * (b * b + c * c)
+                                  for b, c in ((oy, oz), (ox, oz), (ox, oy))])
+    obj.add_freejoint(name=OBJECT_BODY)
+    obj.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[ox / 2, oy / 2, oz / 2],
+                 contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.9, 1.0])
+
+    px, py, pz = scene.pad_size
+    spec.body(cfg.frames.end_effector).add_geom(
+        name=PAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[px / 2, py / 2, pz / 2],
+        pos=[0.0, 0.0, pz / 2], contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.2, 1.0])
+    for g1, g2, mu in ((PAD_GEOM, OBJECT_GEOM, scene.friction_hand_object),
+                       (OBJECT_GEOM, TABLE_GEOM, scene.friction_object_table),
+                       (PAD_GEOM, TABLE_GEOM, scene.friction_hand_table)):
+        spec.add_pair(name=f"{g1}-{g2}", geomname1=g1, geomname2=g2, condim=3,
+                      friction=[mu, mu, 0.0, 0.0, 0.0], solref=list(scene.contact_solref),
+                      solimp=list(scene.contact_solimp))
+
+    spec.body(cfg.frames.sensor).add_site(name=FT_SITE, size=[0.005, 0, 0], group=2)
+    for name, kind in ((FT_FORCE_SENSOR, mujoco.mjtSensor.mjSENS_FORCE),
+                       (FT_TORQUE_SENSOR, mujoco.mjtSensor.mjSENS_TORQUE)):
+        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
+
+    if len(cfg.torque_limits) != len(joints):
+        raise ValueError(f"{cfg.path}: {len(cfg.torque_limits)} torque limits for {len(joints)} joints")
+    for name, limit in zip(joints, cfg.torque_limits):
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_motor()
+        act.gear[0] = 1.0
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = [-limit, limit]
+    return spec
+
+
+def build_model(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjModel:
+    """Compiled twin (build_spec(cfg, scene).compile())."""
+    return build_spec(cfg, scene).compile()
+
+
+def write_scene(cfg: RobotConfig, path: str | Path, scene: SceneParams | None = None) -> Path:
+    """Write the twin's MJCF (spec.to_xml()) atomically; identical inputs give identical bytes."""
+    spec = build_spec(cfg, scene)
+    spec.compile()
+    text = spec.to_xml().encode()
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "wb") as f:
+        f.write(text)
+    os.replace(tmp, path)
+    return path
+
+
+def robot_joint_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the robot's joints (every joint except the object's free joint), in URDF order."""
+    return np.array([j for j in range(model.njnt) if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE])
+
+
+def joint_qpos_adr(model: mujoco.MjModel) -> np.ndarray:
+    """qpos addresses of the robot joints (q = data.qpos[joint_qpos_adr(model)])."""
+    return model.jnt_qposadr[robot_joint_ids(model)]
+
+
+def joint_dof_adr(model: mujoco.MjModel) -> np.ndarray:
+    """dof addresses of the robot joints (qdot = data.qvel[...], M = qM[ix_(adr, adr)])."""
+    return model.jnt_dofadr[robot_joint_ids(model)]
+
+
+def ft_sensor_adr(model: mujoco.MjModel) -> tuple[slice, slice]:
+    """sensordata slices of the F/T force and torque readings (S axes, parent-on-child)."""
+    out = []
+    for name in (FT_FORCE_SENSOR, FT_TORQUE_SENSOR):
+        adr = model.sensor_adr[model.sensor(name).id]
+        out.append(slice(adr, adr + 3))
+    return out[0], out[1]
+
+
+def ft_reading_to_w_meas(force: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """MuJoCo's parent-on-hand reading -> law's w_meas = wrench hand-on-sensor, S axes (docs/law.md)."""
+    return -np.concatenate([force, torque])
+
+
+def object_body_id(model: mujoco.MjModel) -> int:
+    """Body id of the thin object."""
+    return model.body(OBJECT_BODY).id
+
+
+def table_edge_x_ws(scene: SceneParams | None = None) -> float:
+    """x_ws of the table border the object is dragged over (table top spans x_ws <= this)."""
+    return (scene or SceneParams()).table_edge_x_ws
+
+
+def _orientation_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Rotation vector of R_des Rᵀ (world axes)."""
+    q_des, q, q_err, w = _quat(R_des), _quat(R), np.zeros(4), np.zeros(3)
+    mujoco.mju_negQuat(q, q)
+    mujoco.mju_mulQuat(q_err, q_des, q)
+    mujoco.mju_quat2Vel(w, q_err, 1.0)
+    return w
+
+
+def solve_tool_pose(model: mujoco.MjModel, cfg: RobotConfig, ws_p_E, q0=None,
+                    ws_R_E: np.ndarray | None = None, iterations: int = 200) -> np.ndarray:
+    """Joint angles putting E at ws_p_E with ws_R_E (default I: tool down), damped least squares."""
+    data = mujoco.MjData(model)
+    qadr, dadr = joint_qpos_adr(model), joint_dof_adr(model)
+    lo, hi = model.jnt_range[robot_joint_ids(model)].T
+    q = np.zeros(len(qadr)) if q0 is None else np.array(q0, dtype=float)
+    p_des = _ws_to_b(cfg, ws_p_E)
+    R_des = b_R_ws(cfg) @ (np.eye(3) if ws_R_E is None else ws_R_E)
+    body = model.body(cfg.frames.end_effector).id
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for _ in range(iterations):
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        err = np.concatenate([p_des - data.xpos[body], _orientation_error(R_des, data.xmat[body].reshape(3, 3))])
+        if np.linalg.norm(err) < 1e-10:
+            return q
+        mujoco.mj_jacBody(model, data, jacp, jacr, body)
+        J = np.vstack([jacp, jacr])[:, dadr]
+        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
+    raise RuntimeError(f"solve_tool_pose: no joint solution for E at ws {list(ws_p_E)} (residual {np.linalg.norm(err):.2e})")
+
+
+def measure_contact_stiffness(cfg: RobotConfig, scene: SceneParams | None = None, q0=None,
+                              forces=(5.0, 10.0, 15.0, 20.0), settle_time: float = 1.5):
+    """k_e (N/m) seen by E pressing the object on the table: slope of press force vs E height.
+
+    The hand, tool down over the object's centre, presses along −z_ws with a known force F under a
+    test controller τ = G + J_Eᵀ w (w: F along z, PD on x, y and attitude, joint damping) until at
+    rest; then F = k_e (z_0 − ws_z_E). Returns (k_e, forces, ws_z_E) with k_e the least-squares
+    slope −dF/dz (pad-object and object-table contacts in series, the object's weight included).
+    """
+    scene = scene or SceneParams()
+    model = build_model(cfg, scene)
+    data = mujoco.MjData(model)
+    qadr, dadr = joint_qpos_adr(model), joint_dof_adr(model)
+    body = model.body(cfg.frames.end_effector).id
+    R = b_R_ws(cfg)
+    p_des = _ws_to_b(cfg, (*scene.object_xy_ws, scene.object_size[2]))
+    q = solve_tool_pose(model, cfg, (*scene.object_xy_ws, scene.object_size[2] + 1e-3), q0)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    kp, dp, ko, do, dq = 2000.0, 60.0, 20.0, 0.3, 0.2
+    heights = []
+    for F in forces:
+        mujoco.mj_resetData(model, data)
+        data.qpos[qadr] = q
+        for _ in range(round(settle_time / model.opt.timestep)):
+            mujoco.mj_forward(model, data)
+            mujoco.mj_jacBody(model, data, jacp, jacr, body)
+            Jp, Jr = jacp[:, dadr], jacr[:, dadr]
+            v, w = Jp @ data.qvel[dadr], Jr @ data.qvel[dadr]
+            f = R @ (np.array([1.0, 1.0, 0.0]) * (kp * (R.T @ (p_des - data.xpos[body])) - dp * (R.T @ v))
+                     - np.array([0.0, 0.0, F + dp * (R.T @ v)[2]]))
+            t = ko * _orientation_error(R, data.xmat[body].reshape(3, 3)) - do * w
+            data.qfrc_applied[dadr] = data.qfrc_bias[dadr] + Jp.T @ f + Jr.T @ t - dq * data.qvel[dadr]
+            mujoco.mj_step(model, data)
+        mujoco.mj_forward(model, data)
+        heights.append((R.T @ (data.xpos[body] - np.array(cfg.frames.b_p_ws)))[2])
+    forces, heights = np.array(forces), np.array(heights)
+    k_e = -np.polyfit(heights, forces, 1)[0]
+    return k_e, forces, heights

@@ -1,0 +1,1 @@
+"""Symbolic derivation of the controller (casadi SX) from the exported Pinocchio primitives."""

@@ -1,0 +1,45 @@
+"""Euler ZYX angles Phi = (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi), and their rate maps."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def wrap(a):
+    """Angle wrapped to (-pi, pi]: atan2(sin a, cos a)."""
+    return ca.atan2(ca.sin(a), ca.cos(a))
+
+
+def zyx_from_R(R):
+    """Phi and cos(theta) >= 0 from a rotation matrix (theta in [-pi/2, pi/2])."""
+    cos_theta = ca.sqrt(R[0, 0] ** 2 + R[1, 0] ** 2)
+    Phi = ca.vertcat(ca.atan2(R[1, 0], R[0, 0]), ca.atan2(-R[2, 0], cos_theta), ca.atan2(R[2, 1], R[2, 2]))
+    return Phi, cos_theta
+
+
+class RateMap:
+    """T(Phi) with omega = T Phi_dot, its inverse and derivative; 1/cos(theta) guarded by c_bar >= cos_min."""
+
+    def __init__(self, Phi, cos_theta, cos_min):
+        psi, theta = Phi[0], Phi[1]
+        self.c_bar = ca.fmax(cos_theta, cos_min)
+        self.s_psi, self.c_psi, self.s_theta = ca.sin(psi), ca.cos(psi), ca.sin(theta)
+
+    def T(self):
+        sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar
+        return ca.vertcat(ca.horzcat(0, -sp, cp * ct), ca.horzcat(0, cp, sp * ct), ca.horzcat(1, 0, -st))
+
+    def T_inv(self):
+        sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar
+        return ca.vertcat(
+            ca.horzcat(cp * st / ct, sp * st / ct, 1), ca.horzcat(-sp, cp, 0), ca.horzcat(cp / ct, sp / ct, 0)
+        )
+
+    def T_dot(self, Phi_dot):
+        sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar
+        psi_d, theta_d = Phi_dot[0], Phi_dot[1]
+        return ca.vertcat(
+            ca.horzcat(0, -cp * psi_d, -sp * psi_d * ct - cp * st * theta_d),
+            ca.horzcat(0, -sp * psi_d, cp * psi_d * ct - sp * st * theta_d),
+            ca.horzcat(0, 0, -ct * theta_d),
+        )

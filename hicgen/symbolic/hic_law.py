@@ -1,0 +1,37 @@
+"""Hybrid impedance outer loop (Anderson & Spong 1988) and the operational-space inner loop (seed)."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from hicgen.symbolic.euler import wrap
+from hicgen.symbolic.linalg import ldl, ldl_solve, min_of
+
+
+def a_cmd(x, xd, ws_F, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f):
+    """Impedance on x, y, Phi (with the -F term on translations), direct force control, blended by s."""
+    e = ca.vertcat(x_des[0:3] - x[0:3], wrap(x_des[3:6] - x[3:6]))
+    a_pos = xdd_des + D * (xd_des - xd) + K * e
+    a_pos[0:3] = a_pos[0:3] - c * ws_F
+    a_force = -B_f * xd[0:3] + K_f * (F_des - ws_F)
+    return ca.vertcat((1 - s) * a_pos[0:3] + s * a_force, a_pos[3:6])
+
+
+def joint_space_factor(B):
+    """LDL^T of the joint-space inertia B (SPD): used for B^-1 J_S^T and B^-1 gamma_0."""
+    return ldl(B)
+
+
+def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
+    """tau = h + J_S^T (Lambda_A a - Lambda_A Jdot_A qdot + w_S) + (I - J_S^T Jbar_S^T) gamma_0.
+
+    With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (+ mu I); one 6x6 LDL^T
+    serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) - J_S B^-1 gamma_0)).
+    Returns (tau, pivot_min)."""
+    L_B, d_B = B_factor
+    Binv_JT = ldl_solve(L_B, d_B, b_J_S.T)                     # B^-1 J_S^T (n x 6)
+    Lambda_S_inv = b_J_S @ Binv_JT + mu * ca.SX.eye(6)
+    L, d = ldl(Lambda_S_inv)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Binv_JT.T @ gamma_0   # J_S B^-1 gamma_0 = (B^-1 J_S^T)^T gamma_0
+    wrench = ldl_solve(L, d, rhs)
+    return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)

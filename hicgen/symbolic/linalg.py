@@ -1,0 +1,48 @@
+"""Small dense factorizations on SX, written out (casadi's inv/solve on SX lose 50-500x accuracy)."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def ldl(A):
+    """Unpivoted LDL^T of a symmetric positive definite A: returns (L unit lower, d pivots)."""
+    n = A.size1()
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    return L, d
+
+
+def ldl_solve(L, d, B):
+    """Solve (L diag(d) L^T) X = B column by column."""
+    n = len(d)
+    cols = []
+    for c in range(B.size2()):
+        y = [None] * n
+        for i in range(n):
+            y[i] = B[i, c] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+        x = [None] * n
+        for i in reversed(range(n)):
+            x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+        cols.append(ca.vertcat(*x))
+    return ca.horzcat(*cols)
+
+
+def skew(r):
+    """[r]x such that [r]x v = r x v."""
+    return ca.vertcat(ca.horzcat(0, -r[2], r[1]), ca.horzcat(r[2], 0, -r[0]), ca.horzcat(-r[1], r[0], 0))
+
+
+def blkdiag(A, B):
+    return ca.diagcat(A, B)
+
+
+def min_of(values):
+    out = values[0]
+    for v in values[1:]:
+        out = ca.fmin(out, v)
+    return out
