@@ -1,0 +1,78 @@
+"""The generated C law equals the independent numeric reference (Pinocchio numeric + numpy)."""
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, random_q, rel_err
+from hicgen import load_controller
+from hicgen.reference import ReferenceLaw
+
+N_STATES = 600
+TOL = 1e-10
+GEN = ROOT / "generated/lwr4plus"
+
+
+@pytest.fixture(scope="module")
+def ctrl():
+    return load_controller(GEN)
+
+
+@pytest.fixture(scope="module")
+def ref(cfg, ctrl):
+    return ReferenceLaw(cfg, gravity_in_law=ctrl.manifest["gravity_in_law"])
+
+
+def random_hic_inputs(model, rng, cos_theta=None):
+    n = model.nv
+    kw = dict(
+        q=random_q(model, rng), qd=rng.normal(0, 1.0, n), w_S=rng.normal(0, 10.0, 6),
+        x_des=np.r_[rng.uniform(-0.5, 0.5, 3), rng.uniform(-3.0, 3.0, 3)], xd_des=rng.normal(0, 0.5, 6),
+        xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
+        K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3), K_f=rng.uniform(0, 5, 3),
+        B_f=rng.uniform(0, 60, 3), null_gains=np.r_[rng.uniform(0, 5, 3), rng.uniform(-0.3, 0.3)],
+        mu=float(rng.choice([0.0, 0.0, rng.uniform(0, 1e-2)])), cos_min=float(rng.uniform(0.01, 0.2)),
+    )
+    if cos_theta is not None:  # put the Euler guard right at its bound: active or just inactive
+        kw["cos_min"] = float(np.clip(cos_theta * rng.choice([0.9, 0.999, 1.001, 1.1]), 1e-3, 0.999))
+    return kw
+
+
+def test_hic_tau_equals_reference_over_random_states(model, ctrl, ref):
+    rng = np.random.default_rng(42)
+    worst = {}
+    for k in range(N_STATES):
+        kw = random_hic_inputs(model, rng)
+        if k % 5 == 0:
+            kw = random_hic_inputs(model, rng, cos_theta=ctrl.law.hic_tau(**kw)["cos_theta"])
+        out, exp = ctrl.law.hic_tau(**kw), ref.hic_tau(**kw)
+        for key in ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_L5"):
+            err = rel_err(out[key], exp[key])
+            worst[key] = max(worst.get(key, 0.0), err)
+    assert all(v < TOL for v in worst.values()), worst
+
+
+def test_approach_tau_equals_reference(model, ctrl, ref):
+    rng = np.random.default_rng(3)
+    n = model.nv
+    for _ in range(200):
+        kw = dict(q=random_q(model, rng), qd=rng.normal(0, 1, n), q_d=random_q(model, rng), qd_d=rng.normal(0, 1, n),
+                  qdd_d=rng.normal(0, 2, n), K_p=rng.uniform(0, 1000, n), K_d=rng.uniform(0, 60, n))
+        assert rel_err(ctrl.law.approach_tau(**kw)["tau"], ref.approach_tau(**kw)) < TOL
+
+
+def test_ft_wrench_and_forward_kinematics_equal_reference(model, ctrl, ref):
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        q, w_meas, theta = random_q(model, rng), rng.normal(0, 10, 6), rng.normal(0, 1, 10)
+        assert rel_err(ctrl.law.ft_wrench(q=q, w_meas=w_meas, theta=theta)["w_S"], ref.ft_wrench(q, w_meas, theta)) < TOL
+        fk, fk_ref = ctrl.law.forward_kinematics(q=q), ref.forward_kinematics(q)
+        for key in ("x", "b_p_E", "b_p_L4"):
+            assert rel_err(fk[key], fk_ref[key]) < TOL
+
+
+def test_casadi_backend_gives_the_same_law(model, ctrl):
+    debug = load_controller(GEN, backend="casadi")
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        kw = random_hic_inputs(model, rng)
+        assert rel_err(ctrl.law.hic_tau(**kw)["tau"], debug.law.hic_tau(**kw)["tau"]) < 1e-13
