@@ -9,7 +9,7 @@ PYTHON3    ?= python3
 PRIMS      := build/$(ROBOT)/primitives
 GEN        := generated/$(ROBOT)
 
-.PHONY: setup exporter primitives generate check-generated lib test demo bench clean
+.PHONY: setup exporter primitives generate check-generated inspect test demo bench clean
 
 setup: $(VENV_STAMP)
 
@@ -39,6 +39,9 @@ check-generated: $(PRIMS)/.stamp
 	rm -rf build/$(ROBOT)/regen
 	$(PY) -m hicgen.cli generate --config $(CONFIG) --primitives $(PRIMS) --out build/$(ROBOT)/regen
 	diff -r $(GEN) build/$(ROBOT)/regen && echo "generated/$(ROBOT) is up to date"
+
+inspect: $(PRIMS)/.stamp
+	$(PY) -m hicgen.cli inspect --config $(CONFIG) --primitives $(PRIMS) --report out/inspect/derivation.md
 
 test: check-generated
 	$(PY) -m pytest -q; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$rc

@@ -26,6 +26,17 @@ def _generate(args) -> None:
     print(f"generated {args.out} ({len(manifest['files'])} files); SX instructions: {counts}")
 
 
+def _inspect(args) -> None:
+    from hicgen.inspect import block_table, report
+
+    cfg = load_robot_config(args.config)
+    print(f"{'block':16s} {'shape':>6s} {'nnz':>5s} {'SX before':>10s} {'after cse':>10s}  inputs")
+    for r in block_table(cfg, Path(args.primitives)):
+        print(f"{r['block']:16s} {r['shape']:>6s} {r['nnz']:5d} {r['n_before']:10d} {r['n_after']:10d}  {', '.join(r['inputs'])}")
+    report(cfg, Path(args.primitives), Path(args.report))
+    print(f"derivation report: {args.report}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hicgen", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -41,6 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--primitives", required=True)
     p.add_argument("--out", required=True)
     p.set_defaults(func=_generate)
+
+    p = sub.add_parser("inspect", help="blocks of the derivation and a report checked against the reference")
+    p.add_argument("--config", required=True)
+    p.add_argument("--primitives", required=True)
+    p.add_argument("--report", default="out/inspect/derivation.md")
+    p.set_defaults(func=_inspect)
 
     args = parser.parse_args(argv)
     try:

@@ -51,15 +51,16 @@
       </body>
     </body>
     <body name="object" pos="0.55 0 0.0515">
+      <inertial pos="0 0 0" mass="0.1" diaginertia="8.34083e-05 0.000187575 0.000270833"/>
       <joint name="object" type="free"/>
       <geom name="object" size="0.075 0.05 0.0015" type="box" contype="0" conaffinity="0" rgba="0.2 0.4 0.9 1"/>
     </body>
   </worldbody>
 
   <contact>
-    <pair geom1="hand_pad" geom2="object" name="hand_pad-object" friction="1 1 0 0 0" solimp="0.9 0.9"/>
-    <pair geom1="table" geom2="object" name="object-table" friction="0.3 0.3 0 0 0" solimp="0.9 0.9"/>
-    <pair geom1="table" geom2="hand_pad" name="hand_pad-table" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="hand_pad" geom2="object" name="hand_pad-object" friction="1 1 0 0 0" solref="0.01" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="object" name="object-table" friction="0.3 0.3 0 0 0" solref="0.01" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="hand_pad" name="hand_pad-table" friction="1 1 0 0 0" solref="0.01" solimp="0.9 0.9"/>
   </contact>
 
   <actuator>

@@ -60,7 +60,8 @@ class Derivation:
         h = self.prims.C_qdot(q, qd)
         return h + self.prims.g(q) if self.gravity_in_law else h
 
-    def hic_tau(self) -> ca.Function:
+    def hic_graph(self):
+        """(inputs, outputs, blocks) of the HIC law; blocks are the seed's named intermediates."""
         i = _symbols(HIC_INPUTS, self.n)
         q, qd, frames = i["q"], i["qd"], self.cfg.frames
         op = operational_space.operational_state(self.prims, frames, self.ws_R_b, self.b_p_ws, q, qd, i["cos_min"])
@@ -74,6 +75,13 @@ class Derivation:
                                                 op, a, gamma_0, i["mu"])
         out = dict(tau=tau, x=op.x, xd=op.xd, a_cmd=a, ws_F=ws_F, pivot_min=pivot_min, cos_theta=op.cos_theta,
                    cos_theta_L5=cos_theta_L5)
+        blocks = dict(Phi=op.x[3:6], T=op.rates.T(), J_A=op.A @ self.prims.J(frames.sensor, q),
+                      Jdot_A_qdot=op.Jdot_A_qdot, a_cmd=a, gamma_0=gamma_0, tau=tau,
+                      **hic_law.inner_loop_blocks(self.prims.J(frames.sensor, q), B_factor, op, i["mu"]))
+        return i, out, blocks
+
+    def hic_tau(self) -> ca.Function:
+        i, out, _ = self.hic_graph()
         return self._function("hic_tau", i, out)
 
     def approach_tau(self) -> ca.Function:

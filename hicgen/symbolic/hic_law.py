@@ -35,3 +35,14 @@ def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Binv_JT.T @ gamma_0   # J_S B^-1 gamma_0 = (B^-1 J_S^T)^T gamma_0
     wrench = ldl_solve(L, d, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)
+
+
+def inner_loop_blocks(b_J_S, B_factor, op, mu):
+    """Lambda_A = Lambda_S A^-1 and the null projector I - J_S^T Jbar_S^T, for inspection only (the law
+    never forms them)."""
+    L_B, d_B = B_factor
+    Binv_JT = ldl_solve(L_B, d_B, b_J_S.T)
+    L, d = ldl(b_J_S @ Binv_JT + mu * ca.SX.eye(6))
+    Lambda_A = ldl_solve(L, d, op.A_inv)
+    Jbar_S_T = ldl_solve(L, d, Binv_JT.T)                          # Lambda_S J_S B^-1
+    return dict(Lambda_A=Lambda_A, null_projector=ca.SX.eye(b_J_S.size2()) - b_J_S.T @ Jbar_S_T)
