@@ -246,6 +246,42 @@ def test_null_space_state_by_pinocchio(ref):
     assert err < 1e-8
 
 
+def test_gamma_0_by_virtual_work(ref):
+    # gamma_0 = J_im^T (K_p e_im - k_d x_im'): for any dq, dq^T gamma_0 = (d x_im)^T (K_p e_im) - k_d (d x_im)^T x_im',
+    # with d x_im, x_im' by central differences of Pinocchio placements (seed, "Design of ... gamma_0").
+    rng = np.random.default_rng(20)
+    m, d = ref.model, ref.model.createData()
+
+    def x_im(q):
+        pin.framesForwardKinematics(m, d, q)
+        return np.r_[d.oMf[ref.id_L4].translation, pin.rpy.matrixToRpy(d.oMf[ref.id_L5].rotation)[::-1]]
+
+    def rate(q, v, h=1e-6):
+        dx = x_im(q + h * v) - x_im(q - h * v)
+        dx[3:] = (dx[3:] + np.pi) % (2 * np.pi) - np.pi
+        return dx / (2 * h)
+
+    err = 0.0
+    for _ in range(20):
+        inp = random_inputs(ref, rng)
+        q, qd = inp["q"], inp["qd"]
+        out = ref.hic_tau(**inp)
+        if out["cos_theta_L5"] < 0.2:
+            continue
+        k_z, k_att, k_d, z_off = inp["null_gains"]
+        fk = ref.forward_kinematics(q)
+        e_z = fk["b_p_E"][2] + z_off - fk["b_p_L4"][2]
+        e_phi = -x_im(q)[5]
+        xd_im = rate(q, qd)
+        for _ in range(3):
+            dq = rng.normal(size=ref.n)
+            dx = rate(q, dq)
+            expected = k_z * e_z * dx[2] + k_att * e_phi * dx[5] - k_d * dx @ xd_im
+            err = max(err, abs(dq @ out["gamma_0"] - expected) / max(1.0, abs(expected)))
+    report("dq^T gamma_0 vs virtual work", err)
+    assert err < 1e-7
+
+
 def test_approach_law_gives_joint_acceleration(ref_g):
     rng = np.random.default_rng(8)
     n, err = ref_g.n, 0.0
@@ -277,6 +313,18 @@ def test_outer_loop_is_the_seed_controller(ref):
         for i in (3, 4, 5):
             e = np.angle(np.exp(1j * (xr[i] - x[i])))
             assert a[i] == pytest.approx(xddr[i] + D[i] * (xdr[i] - xd[i]) + K[i] * e, abs=1e-10)
+
+
+def test_attitude_error_is_wrapped(ref):
+    # Phi_des and Phi_des + 2 pi k are the same attitude: same a_cmd (law.md, e_i = wrap(x_des,i - x_i), i >= 3).
+    rng = np.random.default_rng(19)
+    for _ in range(10):
+        inp = random_inputs(ref, rng)
+        shifted = inp["x_des"].copy()
+        shifted[3:] += 2 * np.pi * rng.choice([-2, -1, 1, 2], size=3)
+        a = ref.hic_tau(**inp)["a_cmd"]
+        b = ref.hic_tau(**{**inp, "x_des": shifted})["a_cmd"]
+        assert np.allclose(a, b, rtol=0, atol=1e-9)
 
 
 def test_switching_z_is_continuous_when_the_laws_agree(ref):
@@ -452,3 +500,28 @@ def test_ft_estimate_with_noise(ref):
     report("ft_estimate noisy: max |mc_hat - mc| (kg m)", float(np.max(np.abs(theta_hat[1:4] - theta[1:4]))))
     assert np.max(z) < 5.0
     assert abs(theta_hat[0] - theta[0]) < 5e-3
+
+
+def test_reference_is_independent_of_the_symbolic_pipeline():
+    # DESIGN.md: reference/ never imports symbolic/ or codegen/ (or casadi), else the comparison proves nothing.
+    import ast
+    import subprocess
+    import sys
+
+    import hicgen.reference
+
+    forbidden = ("casadi", "hicgen.symbolic", "hicgen.codegen")
+    for path in Path(hicgen.reference.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            names += [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            assert not any(n.startswith(forbidden) for n in names), (path, names)
+    # and at run time: what importing hicgen.reference adds on top of `import hicgen` (whose __init__ is not ours)
+    code = (
+        "import sys, hicgen; base = set(sys.modules); import hicgen.reference;"
+        f"bad = [m for m in set(sys.modules) - base if m.startswith({forbidden!r})];"
+        "bad += [m for m in sys.modules if m.startswith('casadi')];"
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr

@@ -159,7 +159,7 @@ class ReferenceLaw:
         B_inv = np.linalg.inv(B)  # B is positive definite
         Lambda_S_inv = b_J_S @ B_inv @ b_J_S.T + mu * np.eye(6)
         Lambda_S = _inv(Lambda_S_inv)
-        r = k["b_p_S"] - k["b_p_E"]
+        r = k["b_p_E"] - k["b_p_S"]
         A = (
             blkdiag(np.eye(3), Ti)
             @ blkdiag(self.ws_R_b, self.ws_R_b)
