@@ -42,7 +42,7 @@ CONTROLLER_FIELDS = (
     ("c", 3, 0.0, False, "inverse apparent mass on the measured force (x, y, z)"),
     ("K_f", 3, 0.0, False, "direct force gain (x, y, z)"),
     ("B_f", 3, 0.0, False, "force-loop velocity damping (x, y, z)"),
-    ("null_gains", 4, None, False, "k_z, k_att, k_d, z_offset of the null-space task"),
+    ("null_gains", 5, None, False, "k_z, k_att, k_d, z_offset, phi_L5_des of the null-space task"),
     ("approach_K_p", "n", 0.0, False, "approach joint stiffness"),
     ("approach_K_d", "n", 0.0, False, "approach joint damping"),
     ("tau_rate_max", 1, None, False, "torque rate limit (Nm/s), <= 0 disables"),

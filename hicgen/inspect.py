@@ -25,7 +25,7 @@ EQUATIONS = {
     "a_cmd": r"a_x = \ddot x_d + B_x(\dot x_d - \dot x) + K_x(x_d - x) - F_x,\ a_z = -B_f \dot z + K_f (F_{z,des} - F_z)",
     "tau": r"\tau = C\dot q + G + J_S^T(\Lambda_A a_{cmd} - \Lambda_A \dot J_{A,E}\dot q + w_S) + (I - J_S^T \bar J_S^T)\gamma_0",
 }
-SAMPLE_Q = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 0.9, 0.0])
+SAMPLE_Q = np.array([0.0, -0.717, 0.0, 1.597, 0.0, -0.827, 0.0])  # E 5 cm above the table centre, tool down
 
 
 def sample_inputs(n: int, seed: int = 0) -> dict:
@@ -33,9 +33,9 @@ def sample_inputs(n: int, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
     return dict(
         q=SAMPLE_Q[:n] + rng.normal(0, 0.05, n), qd=rng.normal(0, 0.3, n), w_S=rng.normal(0, 5, 6),
-        x_des=np.r_[0.02, -0.01, 0.05, 0.1, -0.05, 3.0], xd_des=rng.normal(0, 0.1, 6), xdd_des=rng.normal(0, 0.1, 6),
+        x_des=np.r_[0.02, -0.01, 0.03, 0.1, -0.05, 0.05], xd_des=rng.normal(0, 0.1, 6), xdd_des=rng.normal(0, 0.1, 6),
         F_des=np.r_[0.0, 0.0, -5.0], s=np.r_[0.0, 0.0, 1.0], K=np.full(6, 1200.0), D=np.full(6, 50.0), c=np.ones(3),
-        K_f=np.full(3, 3.0), B_f=np.full(3, 45.0), null_gains=np.r_[0.001, 3.0, 10.0, 0.25], mu=0.0, cos_min=0.05,
+        K_f=np.full(3, 3.0), B_f=np.full(3, 45.0), null_gains=np.r_[0.001, 3.0, 10.0, 0.5, np.pi], mu=0.0, cos_min=0.05,
     )
 
 

@@ -62,17 +62,28 @@ def test_cli_export_names_the_config_field_of_a_missing_frame(tmp_path):
         (lambda t: t.replace('urdf = "lwr4plus.urdf"', 'urdf = "missing.urdf"'), "robot.urdf"),
         (lambda t: t.replace("[frames.ws]", "[frames.table]"), "frames.ws"),
         (lambda t: t + "\n[broken", "not valid TOML"),
+        (lambda t: t.replace("approach_K_d = [30.0,", "approach_K_d = [30.0, 30.0,"), "controller.approach_K_d"),
+        (lambda t: t.replace("velocity_alpha = 0.2", "velocity_alpha = 0.0"), "controller.velocity_alpha"),
+        (lambda t: t.replace("dt = 0.001", "dt = -0.001"), "controller.dt"),
+        (lambda t: t.replace("s_rate = 2.0", "s_rate = 2.0\ngain = 1.0"), "unknown field(s) in [controller]: gain"),
     ],
 )
 def test_config_errors_name_file_and_field(tmp_path, edit, field):
+    """Each malformed field is reported with the file's path and the field's dotted name."""
     path = write_config(tmp_path, edit)
     with pytest.raises(ConfigError) as info:
         load_robot_config(path)
     assert str(path) in str(info.value) and field in str(info.value)
 
 
+def drop_last_joint(text):
+    """A config self-consistent for 6 joints (torque limits and approach gains), for a 7-joint URDF."""
+    text = text.replace("38.0, 38.0]", "38.0]")
+    return text.replace("700.0, 700.0]", "700.0]").replace("30.0, 30.0]", "30.0]")
+
+
 def test_torque_limit_count_must_match_the_model(tmp_path):
-    path = write_config(tmp_path, lambda t: t.replace("38.0, 38.0]", "38.0]"))
+    path = write_config(tmp_path, drop_last_joint)
     with pytest.raises(ConfigError, match=r"robot\.torque_limits.*6 entries.*7 joints"):
         load_model(load_robot_config(path))
 

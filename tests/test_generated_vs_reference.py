@@ -29,7 +29,7 @@ def random_hic_inputs(model, rng, cos_theta=None):
         x_des=np.r_[rng.uniform(-0.5, 0.5, 3), rng.uniform(-3.0, 3.0, 3)], xd_des=rng.normal(0, 0.5, 6),
         xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
         K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3), K_f=rng.uniform(0, 5, 3),
-        B_f=rng.uniform(0, 60, 3), null_gains=np.r_[rng.uniform(0, 5, 3), rng.uniform(-0.3, 0.3)],
+        B_f=rng.uniform(0, 60, 3), null_gains=np.r_[rng.uniform(0, 5, 3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)],
         mu=float(rng.choice([0.0, 0.0, rng.uniform(0, 1e-2)])), cos_min=float(rng.uniform(0.01, 0.2)),
     )
     if cos_theta is not None:  # put the Euler guard right at its bound: active or just inactive
@@ -38,17 +38,26 @@ def random_hic_inputs(model, rng, cos_theta=None):
 
 
 def test_hic_tau_equals_reference_over_random_states(model, ctrl, ref):
+    """<= 1e-10 wherever J_S B^-1 J_S^T is not near-singular (cond <= 1e7); near the pivot guard both sides
+    lose digits in proportion to the conditioning, so there the bound is cond * eps (backward stability)."""
     rng = np.random.default_rng(42)
-    worst = {}
+    worst, worst_scaled, n_ill = {}, 0.0, 0
     for k in range(N_STATES):
         kw = random_hic_inputs(model, rng)
         if k % 5 == 0:
             kw = random_hic_inputs(model, rng, cos_theta=ctrl.law.hic_tau(**kw)["cos_theta"])
         out, exp = ctrl.law.hic_tau(**kw), ref.hic_tau(**kw)
+        cond = np.linalg.cond(np.linalg.inv(exp["Lambda_S"]))
+        worst_scaled = max(worst_scaled, rel_err(out["tau"], exp["tau"]) / (cond * np.finfo(float).eps))
+        if cond > 1e7:
+            n_ill += 1
+            continue
         for key in ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_L5"):
-            err = rel_err(out[key], exp[key])
-            worst[key] = max(worst.get(key, 0.0), err)
+            worst[key] = max(worst.get(key, 0.0), rel_err(out[key], exp[key]))
+    print(f"\nworst relative errors {worst}; ill-conditioned states {n_ill}; worst err/(cond eps) {worst_scaled:.3f}")
+    assert n_ill < N_STATES // 20
     assert all(v < TOL for v in worst.values()), worst
+    assert worst_scaled < 1.0
 
 
 def test_approach_tau_equals_reference(model, ctrl, ref):

@@ -88,13 +88,19 @@ def measured_xdd(ref, q, qd, qdd):
 
 # ------------------------------------------------------------------------------------------------ inputs
 def random_q(ref, rng):
-    """q uniform in the joint limits, away from the Euler singularity (cos theta > 0.2) and from J_S rank loss."""
+    """q uniform in the joint limits, away from the Euler singularities of E and L5 (cos theta > 0.2) and
+    from J_S rank loss: the literal inverses of the reference lose digits in proportion to the conditioning."""
     m, d = ref.model, ref.model.createData()
     while True:
         q = rng.uniform(m.lowerPositionLimit, m.upperPositionLimit)
         x = ref.forward_kinematics(q)["x"]
         J_S = pin.computeFrameJacobian(m, d, q, ref.id_S, LWA)
-        if np.cos(x[4]) > 0.2 and np.linalg.cond(J_S) < 1e4:
+        pin.framesForwardKinematics(m, d, q)
+        R5 = d.oMf[ref.id_L5].rotation
+        B = pin.crba(m, d, q)
+        B = np.triu(B) + np.triu(B, 1).T
+        Lambda_S_inv = J_S @ np.linalg.solve(B, J_S.T)
+        if np.cos(x[4]) > 0.2 and np.hypot(R5[0, 0], R5[1, 0]) > 0.2 and np.linalg.cond(Lambda_S_inv) < 1e6:
             return q
 
 
@@ -116,7 +122,8 @@ def random_inputs(ref, rng, q=None):
         c=rng.uniform(0, 1, 3),
         K_f=rng.uniform(0.5, 5, 3),
         B_f=rng.uniform(5, 50, 3),
-        null_gains=np.r_[rng.uniform(5, 50), rng.uniform(1, 20), rng.uniform(0.5, 5), rng.uniform(0.05, 0.3)],
+        null_gains=np.r_[rng.uniform(5, 50), rng.uniform(1, 20), rng.uniform(0.5, 5), rng.uniform(0.05, 0.3),
+                          rng.uniform(-np.pi, np.pi)],
         mu=0.0,
         cos_min=COS_MIN,
     )
@@ -204,7 +211,7 @@ def test_null_space_torque_does_not_accelerate_the_hand(ref):
         inp = random_inputs(ref, rng)
         q, qd = inp["q"], inp["qd"]
         out = ref.hic_tau(**inp)
-        tau_N = out["tau"] - ref.hic_tau(**{**inp, "null_gains": np.zeros(4)})["tau"]
+        tau_N = out["tau"] - ref.hic_tau(**{**inp, "null_gains": np.zeros(5)})["tau"]
         err_split = max(err_split, rel(tau_N, out["null_projector"] @ out["gamma_0"]))
         # applied alone, no contact, Coriolis and gravity cancelled: q'' = B^-1 N gamma_0
         qdd_N = np.array(pin.aba(m, d, q, qd, tau_N + pin.nonLinearEffects(m, d, q, qd)))
@@ -268,10 +275,10 @@ def test_gamma_0_by_virtual_work(ref):
         out = ref.hic_tau(**inp)
         if out["cos_theta_L5"] < 0.2:
             continue
-        k_z, k_att, k_d, z_off = inp["null_gains"]
+        k_z, k_att, k_d, z_off, _ = inp["null_gains"]
         fk = ref.forward_kinematics(q)
         e_z = fk["b_p_E"][2] + z_off - fk["b_p_L4"][2]
-        e_phi = -x_im(q)[5]
+        e_phi = np.angle(np.exp(1j * (inp["null_gains"][4] - x_im(q)[5])))
         xd_im = rate(q, qd)
         for _ in range(3):
             dq = rng.normal(size=ref.n)

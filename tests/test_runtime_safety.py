@@ -11,7 +11,7 @@ from hicgen import load_controller
 from hicgen.codegen.build import WARNINGS, sources
 
 GEN = ROOT / "generated/lwr4plus"
-Q_TASK = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 0.9, 0.0])  # tool roughly down, far from singularities
+Q_TASK = np.array([0.0, -0.717, 0.0, 1.597, 0.0, -0.827, 0.0])  # E 5 cm above the table, tool down
 # A pose whose tool is almost horizontal: cos(theta) of ws_R_E = 0.004 (found by sampling the joint box).
 Q_EULER = np.array([-0.84595949, 1.02416889, -2.13978197, -1.94482059, -0.824477, 1.90361642, -1.82976173])
 
@@ -81,7 +81,7 @@ def test_braking_torque_opposes_motion(ctrl):
 def test_euler_singularity_is_a_fault(ctrl):
     cos_theta = ctrl.law.hic_tau(q=Q_EULER, qd=np.zeros(7), w_S=np.zeros(6), x_des=np.zeros(6), xd_des=np.zeros(6),
                                  xdd_des=np.zeros(6), F_des=np.zeros(3), s=np.zeros(3), K=np.ones(6), D=np.ones(6),
-                                 c=np.ones(3), K_f=np.ones(3), B_f=np.ones(3), null_gains=np.ones(4), mu=0.0,
+                                 c=np.ones(3), K_f=np.ones(3), B_f=np.ones(3), null_gains=np.ones(5), mu=0.0,
                                  cos_min=0.05)["cos_theta"]
     assert cos_theta < 0.05
     rt = ctrl.runtime()
@@ -93,7 +93,7 @@ def test_singular_arm_uses_the_damped_fallback_not_nan(ctrl):
     q_straight = np.zeros(7)  # arm stretched up: J_S loses rank, the exact law divides by a zero pivot
     exact = ctrl.law.hic_tau(q=q_straight, qd=np.zeros(7), w_S=np.zeros(6), x_des=np.zeros(6), xd_des=np.zeros(6),
                              xdd_des=np.zeros(6), F_des=np.zeros(3), s=np.zeros(3), K=np.ones(6), D=np.ones(6),
-                             c=np.ones(3), K_f=np.ones(3), B_f=np.ones(3), null_gains=np.ones(4), mu=0.0, cos_min=0.05)
+                             c=np.ones(3), K_f=np.ones(3), B_f=np.ones(3), null_gains=np.ones(5), mu=0.0, cos_min=0.05)
     assert exact["pivot_min"] < 1e-6
     rt = ctrl.runtime()
     x = x_of(ctrl, q_straight) + np.r_[0.01, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -46,7 +46,8 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->null_gains[0] = 0.001;
   p->null_gains[1] = 3.0;
   p->null_gains[2] = 10.0;
-  p->null_gains[3] = 0.25;
+  p->null_gains[3] = 0.5;
+  p->null_gains[4] = 3.141592653589793;
   p->approach_K_p[0] = 700.0;
   p->approach_K_p[1] = 700.0;
   p->approach_K_p[2] = 700.0;

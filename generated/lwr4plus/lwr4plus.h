@@ -51,7 +51,7 @@ typedef struct {
   double c[3];                    /* inverse apparent mass on the measured force (x, y, z) */
   double K_f[3];                  /* direct force gain (x, y, z) */
   double B_f[3];                  /* force-loop velocity damping (x, y, z) */
-  double null_gains[4];           /* k_z, k_att, k_d, z_offset of the null-space task */
+  double null_gains[5];           /* k_z, k_att, k_d, z_offset, phi_L5_des of the null-space task */
   double approach_K_p[7];         /* approach joint stiffness */
   double approach_K_d[7];         /* approach joint damping */
   double tau_rate_max;            /* torque rate limit (Nm/s), <= 0 disables */

@@ -93,11 +93,11 @@ CASADI_SYMBOL_EXPORT int lwr4plus_law_casadi_real_size(void) { return (int) size
 static const casadi_int casadi_s0[3] = {7, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
-static const casadi_int casadi_s3[3] = {4, 1, 1};
+static const casadi_int casadi_s3[3] = {5, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {10, 1, 1};
 
-/* lwr4plus_hic_tau:(q[7],qd[7],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_gains[4],mu,cos_min)->(tau[7],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_L5) */
+/* lwr4plus_hic_tau:(q[7],qd[7],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_gains[5],mu,cos_min)->(tau[7],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_L5) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
@@ -1477,17 +1477,18 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a107=arg[5]? arg[5][3] : 0;
   a169=arg[9]? arg[9][3] : 0;
   a180=arg[4]? arg[4][3] : 0;
-  a198=atan2(a089,a164);
+  a198=(-a089);
+  a182=(-a164);
+  a198=atan2(a198,a182);
   a182=cos(a198);
-  a151=(-a085);
-  a143=casadi_sq(a164);
-  a147=casadi_sq(a089);
-  a143=(a143+a147);
-  a143=sqrt(a143);
-  a151=atan2(a151,a143);
-  a147=sin(a151);
+  a151=casadi_sq(a164);
+  a143=casadi_sq(a089);
+  a151=(a151+a143);
+  a151=sqrt(a151);
+  a143=atan2(a085,a151);
+  a147=sin(a143);
   a112=(a182*a147);
-  a098=casadi_fmax(a143,a098);
+  a098=casadi_fmax(a151,a098);
   a113=(a112/a098);
   a116=(a113*a073);
   a165=sin(a198);
@@ -1576,7 +1577,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a172=(a172+a174);
   a174=arg[8]? arg[8][4] : 0;
   a175=arg[3]? arg[3][4] : 0;
-  a175=(a175-a151);
+  a175=(a175-a143);
   a139=sin(a175);
   a175=cos(a175);
   a139=atan2(a139,a175);
@@ -1600,8 +1601,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a175=(a175+a163);
   a163=arg[8]? arg[8][5] : 0;
   a186=arg[3]? arg[3][5] : 0;
-  a160=(-a117);
-  a160=atan2(a131,a160);
+  a160=(-a131);
+  a185=(-a117);
+  a160=atan2(a160,a185);
   a186=(a186-a160);
   a185=sin(a186);
   a186=cos(a186);
@@ -2649,10 +2651,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a158*a149);
   a024=(a024-a080);
   a080=arg[13]? arg[13][1] : 0;
-  a195=(-a126);
-  a195=atan2(a195,a103);
-  a062=(-a195);
-  a062=sin(a062);
+  a195=arg[13]? arg[13][4] : 0;
+  a062=(-a126);
+  a062=atan2(a062,a103);
+  a195=(a195-a062);
+  a062=sin(a195);
   a195=cos(a195);
   a062=atan2(a062,a195);
   a080=(a080*a062);
@@ -3928,7 +3931,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][1]=a153;
   if (res[1]!=0) res[1][2]=a094;
   if (res[1]!=0) res[1][3]=a198;
-  if (res[1]!=0) res[1][4]=a151;
+  if (res[1]!=0) res[1][4]=a143;
   if (res[1]!=0) res[1][5]=a160;
   if (res[2]!=0) res[2][0]=a013;
   if (res[2]!=0) res[2][1]=a040;
@@ -3951,7 +3954,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a138=casadi_fmin(a138,a189);
   a138=casadi_fmin(a138,a139);
   if (res[5]!=0) res[5][0]=a138;
-  if (res[6]!=0) res[6][0]=a143;
+  if (res[6]!=0) res[6][0]=a151;
   if (res[7]!=0) res[7][0]=a082;
   return 0;
 }
@@ -6526,6 +6529,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=sin(a25);
   a02=(a02*a25);
   a01=(a01+a02);
+  a02=(-a01);
   a22=(a22*a19);
   a11=(a11*a18);
   a22=(a22+a11);
@@ -6535,8 +6539,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08+a05);
   a08=(a08*a25);
   a22=(a22-a08);
-  a08=atan2(a01,a22);
-  if (res[0]!=0) res[0][3]=a08;
+  a08=(-a22);
+  a02=atan2(a02,a08);
+  if (res[0]!=0) res[0][3]=a02;
   a04=(a04*a19);
   a15=(a15*a18);
   a04=(a04+a15);
@@ -6546,7 +6551,6 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07+a03);
   a03=(a07*a25);
   a15=(a15-a03);
-  a15=(-a15);
   a22=casadi_sq(a22);
   a01=casadi_sq(a01);
   a22=(a22+a01);
@@ -6556,6 +6560,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*a25);
   a07=(a07*a23);
   a04=(a04+a07);
+  a04=(-a04);
   a16=(-a16);
   a04=atan2(a04,a16);
   if (res[0]!=0) res[0][5]=a04;

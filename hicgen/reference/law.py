@@ -114,7 +114,7 @@ class ReferenceLaw:
         F_des, s = _vec(F_des, 3, "F_des"), _vec(s, 3, "s")
         K, D = _vec(K, 6, "K"), _vec(D, 6, "D")
         c, K_f, B_f = _vec(c, 3, "c"), _vec(K_f, 3, "K_f"), _vec(B_f, 3, "B_f")
-        k_z, k_att, k_d, z_offset = _vec(null_gains, 4, "null_gains")
+        k_z, k_att, k_d, z_offset, phi_L5_des = _vec(null_gains, 5, "null_gains")
         mu, cos_min = float(mu), float(cos_min)
 
         k = self._kinematics(q, qd)
@@ -150,7 +150,7 @@ class ReferenceLaw:
         J_im = np.vstack([k["b_J_L4"][0:3], T_inv(Phi_L5, cos_min) @ k["b_J_L5"][3:6]])
         x_im = np.concatenate([k["b_p_L4"], Phi_L5])
         z_des = k["b_p_E"][2] + z_offset
-        e_im = np.array([0.0, 0.0, z_des - k["b_p_L4"][2], 0.0, 0.0, float(wrap(0.0 - Phi_L5[2]))])
+        e_im = np.array([0.0, 0.0, z_des - k["b_p_L4"][2], 0.0, 0.0, float(wrap(phi_L5_des - Phi_L5[2]))])
         K_p_im = np.diag([0.0, 0.0, k_z, 0.0, 0.0, k_att])
         gamma_0 = J_im.T @ (K_p_im @ e_im - k_d * (J_im @ qd))
 

@@ -1,30 +1,41 @@
 """The MuJoCo twin: the configured robot, from the same URDF as Pinocchio, plus the table scene.
 
 Robot: `mujoco.MjSpec` loads cfg.urdf with `fusestatic` off, so every URDF link (sensor plate,
-sensor, hand, contact point) stays a body, and `inertiafromgeom` off, so the URDF inertials are the
-only masses (geoms added here never change the dynamics). The base link sits at the world origin
-with identity orientation (b = world). Joint damping, friction and armature are zero, as in the
-URDF; no gravcomp. Each joint gets a `motor` (gear 1, ctrlrange = ±cfg.torque_limits).
+sensor, hand, contact point) stays a body, `discardvisual` off (keeps the visual capsules), and
+`inertiafromgeom` off, so the URDF inertials are the only masses (geoms added here never change the
+dynamics). The root link sits at the world origin with identity orientation (b = world). Joint
+damping, friction and armature are zero, as in the URDF; no gravcomp. Each joint gets a `motor`
+(gear 1, ctrlrange = ±cfg.torque_limits); MuJoCo's URDF loader also turns each joint's effort limit
+into its actuatorfrcrange. Mass matrix, bias forces, frame poses and Jacobians equal Pinocchio's to
+machine precision (tests/test_twin.py).
 
 Scene (SceneParams): a table box whose top face is the ws plane (z_ws up, pose b_p_ws, b_rpy_ws
-from cfg.frames), a thin box object on it with a free joint, and a flat square pad on the
-end-effector body E whose bottom face contains E's origin (z_E points back up the tool). Only
-explicit contact pairs collide: pad-object, object-table, pad-table; every other geom has
-contype = conaffinity = 0 (robot link capsules are visual only, group 1).
+from cfg.frames), a thin box object on it with a free joint (its dofs come after the robot's), and
+a flat square pad on the end-effector body E whose bottom face contains E's origin (z_E points back
+up the tool). Only explicit contact pairs collide: pad-object, object-table, pad-table; every geom
+has contype = conaffinity = 0 (robot link capsules are visual only, group 1).
 
-Contact model: solref = (timeconst, dampratio) (positive form: MuJoCo scales the spring to the
-bodies' effective mass, so the damping ratio stays ~1 whatever presses), solimp with
-dmin = dmax (impedance independent of depth, so the contact is a linear spring). With the
-defaults (timeconst 0.02 s, dampratio 1, d = 0.9), measured by `measure_contact_stiffness`
-(hand held kinematically, tool down, pressing the object onto the table at several depths):
-the environment seen by E, pad-object and object-table in series, has k_e ≈ 1.1e4 N/m
-(see tests/test_twin.py for the measured value and its bounds).
+Contact model (all three pairs): solref = (timeconst 0.01 s, dampratio 1), the positive form, so
+MuJoCo scales spring and damper to the effective mass and the contact mode keeps that time constant
+and damping ratio at dt = 1 ms or 0.5 ms; solimp d = dmin = dmax = 0.9, so the impedance does not
+depend on depth and the contact is a linear spring. Its static stiffness per contact point is
+k_c = 1 / (timeconst² dampratio² (1 − d) Â), Â = MuJoCo's diagonal estimate of the contact's inverse
+mass (≈ 1/object_mass here), and a face-on box pair has 4 points: ≈ 4e4 N/m per pair. Measured by
+`measure_contact_stiffness` (hand pressing the object onto the table with known forces, E height at
+rest): k_e = 1.99e4 N/m for pad-object and object-table in series, linear to 1e-4 over 5-20 N, at
+dt = 1 ms and 0.5 ms. E sinks 0.05 mm/N; at ≈ 55 N the overlaps reach the object's 3 mm and the pad
+meets the table, so keep contact forces ≲ 30 N or raise the stiffness. impratio = 10 (elliptic
+cones) keeps the soft-contact creep of the dragged object under the pad to ≈ 1 % of the distance.
 
 F/T sign (checked numerically in tests/test_twin.py): MuJoCo's `force`/`torque` sensors on the
 site S of the hand body report the wrench the PARENT (sensor body) exerts on the CHILD subtree
-(the hand), in S axes, torque about S's origin. A hanging hand at rest reads f = −m s_g (pointing
-up). The law's w_meas (docs/law.md, F/T payload compensation) is the wrench the hand applies to the
-sensor, hence w_meas = −[force; torque] (`ft_reading_to_w_meas`).
+(the hand), in S axes, torque about S's origin: a hand at rest, no contact, reads
+f = −m s_g (pointing up), τ = −c × m s_g. The law's w_meas (docs/law.md, F/T payload
+compensation) is the wrench the hand applies to the sensor, hence w_meas = −[force; torque]
+(`ft_reading_to_w_meas`).
+
+Scene file: `write_scene` writes spec.to_xml(), which MuJoCo rounds to 6 significant digits; a model
+loaded from it differs from build_model's at ~1e-7 relative (M). Simulate with build_model.
 """
 
 from __future__ import annotations
@@ -56,6 +67,7 @@ class SceneParams:
     timestep: float = 1e-3  # physics step (s); the control loop runs at 1 kHz
     integrator: str = "implicitfast"  # mjtIntegrator name without the mjINT_ prefix
     cone: str = "elliptic"  # friction cone: "elliptic" or "pyramidal"
+    impratio: float = 10.0  # friction/normal impedance ratio: holds the object with ~1 % creep
     table_size: tuple[float, float, float] = (0.6, 0.8, 0.04)  # along x_ws, y_ws, thickness
     table_edge_x_ws: float = 0.15  # x_ws of the table border the object is dragged over (+x side)
     table_center_y_ws: float = 0.0
@@ -63,7 +75,7 @@ class SceneParams:
     object_mass: float = 0.1
     object_xy_ws: tuple[float, float] = (0.0, 0.0)  # initial centre; it starts resting on the top
     pad_size: tuple[float, float, float] = (0.05, 0.05, 0.005)  # flat box on E, x, y, thickness
-    contact_solref: tuple[float, float] = (0.02, 1.0)  # (timeconst s, dampratio)
+    contact_solref: tuple[float, float] = (0.01, 1.0)  # (timeconst s, dampratio)
     contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.9, 0.001, 0.5, 2.0)
     friction_hand_object: float = 1.0  # must exceed friction_object_table or the object stays
     friction_object_table: float = 0.3
@@ -95,13 +107,22 @@ def _robot_spec(cfg: RobotConfig) -> mujoco.MjSpec:
     """The URDF as an MjSpec: no body fusion, URDF inertials only, base at the world origin."""
     spec = mujoco.MjSpec.from_file(str(cfg.urdf))
     spec.compiler.fusestatic = False
+    spec.compiler.discardvisual = False  # the URDF loader's default would drop the link capsules
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    base = spec.body(cfg.frames.base)
-    if base is None or base.parent.name != "world":
+    base = _body(spec, cfg.frames.base, "base")
+    if base.parent.name != "world":
         raise ValueError(f"{cfg.urdf}: frames.base {cfg.frames.base!r} is not the root link")
     if np.any(base.pos != 0.0) or np.any(base.quat != (1.0, 0.0, 0.0, 0.0)):
         raise ValueError(f"{cfg.urdf}: root link {cfg.frames.base!r} must be at the world origin")
     return spec
+
+
+def _body(spec: mujoco.MjSpec, name: str, field: str) -> mujoco.MjsBody:
+    """The body of URDF link `name`; ValueError naming the config field if there is none."""
+    body = spec.body(name)
+    if body is None:
+        raise ValueError(f"frames.{field}: {name!r} is not a link (MuJoCo body) of the URDF")
+    return body
 
 
 def _add_link_visuals(base: mujoco.MjsBody, radius: float) -> None:
@@ -124,9 +145,10 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
     spec.option.timestep = scene.timestep
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{scene.integrator.upper()}")
     spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{scene.cone.upper()}")
+    spec.option.impratio = scene.impratio
     joints = [j.name for j in spec.joints]  # only the URDF's joints exist at this point
 
-    _add_link_visuals(spec.body(cfg.frames.base), scene.link_radius)
+    _add_link_visuals(_body(spec, cfg.frames.base, "base"), scene.link_radius)
 
     world, R = spec.worldbody, b_R_ws(cfg)
     q_ws = _quat(R)
@@ -138,7 +160,7 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
 
     ox, oy, oz = scene.object_size
     obj = world.add_body(name=OBJECT_BODY, pos=_ws_to_b(cfg, (*scene.object_xy_ws, oz / 2)), quat=q_ws,
-                         mass=scene.object_mass, explicitinertial=True,
+                         mass=scene.object_mass, explicitinertial=True, ipos=[0.0, 0.0, 0.0],
                          inertia=[scene.object_mass / 12 * (b * b + c * c)
                                   for b, c in ((oy, oz), (ox, oz), (ox, oy))])
     obj.add_freejoint(name=OBJECT_BODY)
@@ -146,7 +168,7 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
                  contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.9, 1.0])
 
     px, py, pz = scene.pad_size
-    spec.body(cfg.frames.end_effector).add_geom(
+    _body(spec, cfg.frames.end_effector, "end_effector").add_geom(
         name=PAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[px / 2, py / 2, pz / 2],
         pos=[0.0, 0.0, pz / 2], contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.2, 1.0])
     for g1, g2, mu in ((PAD_GEOM, OBJECT_GEOM, scene.friction_hand_object),
@@ -156,7 +178,7 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
                       friction=[mu, mu, 0.0, 0.0, 0.0], solref=list(scene.contact_solref),
                       solimp=list(scene.contact_solimp))
 
-    spec.body(cfg.frames.sensor).add_site(name=FT_SITE, size=[0.005, 0, 0], group=2)
+    _body(spec, cfg.frames.sensor, "sensor").add_site(name=FT_SITE, size=[0.005, 0, 0], group=2)
     for name, kind in ((FT_FORCE_SENSOR, mujoco.mjtSensor.mjSENS_FORCE),
                        (FT_TORQUE_SENSOR, mujoco.mjtSensor.mjSENS_TORQUE)):
         spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
@@ -180,7 +202,7 @@ def build_model(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.Mj
 def write_scene(cfg: RobotConfig, path: str | Path, scene: SceneParams | None = None) -> Path:
     """Write the twin's MJCF (spec.to_xml()) atomically; identical inputs give identical bytes."""
     spec = build_spec(cfg, scene)
-    spec.compile()
+    spec.compile()  # validates the spec; to_xml writes the compiled (canonical) form
     text = spec.to_xml().encode()
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
@@ -201,7 +223,7 @@ def joint_qpos_adr(model: mujoco.MjModel) -> np.ndarray:
 
 
 def joint_dof_adr(model: mujoco.MjModel) -> np.ndarray:
-    """dof addresses of the robot joints (qdot = data.qvel[...], M = qM[ix_(adr, adr)])."""
+    """dof addresses of the robot joints (qdot = data.qvel[adr], B = full M[np.ix_(adr, adr)])."""
     return model.jnt_dofadr[robot_joint_ids(model)]
 
 
@@ -210,7 +232,7 @@ def ft_sensor_adr(model: mujoco.MjModel) -> tuple[slice, slice]:
     out = []
     for name in (FT_FORCE_SENSOR, FT_TORQUE_SENSOR):
         adr = model.sensor_adr[model.sensor(name).id]
-        out.append(slice(adr, adr + 3))
+        out.append(slice(int(adr), int(adr) + 3))
     return out[0], out[1]
 
 
@@ -240,16 +262,18 @@ def _orientation_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def solve_tool_pose(model: mujoco.MjModel, cfg: RobotConfig, ws_p_E, q0=None,
                     ws_R_E: np.ndarray | None = None, iterations: int = 200) -> np.ndarray:
-    """Joint angles putting E at ws_p_E with ws_R_E (default I: tool down), damped least squares."""
+    """Joint angles putting E at ws_p_E with ws_R_E (default I: tool down): damped least squares,
+    null-space step towards the middle of the joint ranges."""
     data = mujoco.MjData(model)
     qadr, dadr = joint_qpos_adr(model), joint_dof_adr(model)
     lo, hi = model.jnt_range[robot_joint_ids(model)].T
+    mid = 0.5 * (lo + hi)  # the redundancy is spent moving towards the middle of the joint ranges
     q = np.zeros(len(qadr)) if q0 is None else np.array(q0, dtype=float)
     p_des = _ws_to_b(cfg, ws_p_E)
     R_des = b_R_ws(cfg) @ (np.eye(3) if ws_R_E is None else ws_R_E)
     body = model.body(cfg.frames.end_effector).id
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-    for _ in range(iterations):
+    for it in range(iterations):
         data.qpos[qadr] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
@@ -258,7 +282,9 @@ def solve_tool_pose(model: mujoco.MjModel, cfg: RobotConfig, ws_p_E, q0=None,
             return q
         mujoco.mj_jacBody(model, data, jacp, jacr, body)
         J = np.vstack([jacp, jacr])[:, dadr]
-        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
+        J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(6))
+        null_gain = 0.1 if it < iterations // 2 else 0.0  # then converge on the task alone
+        q = np.clip(q + J_pinv @ err + null_gain * (np.eye(len(q)) - J_pinv @ J) @ (mid - q), lo, hi)
     raise RuntimeError(f"solve_tool_pose: no joint solution for E at ws {list(ws_p_E)} (residual {np.linalg.norm(err):.2e})")
 
 
@@ -267,9 +293,10 @@ def measure_contact_stiffness(cfg: RobotConfig, scene: SceneParams | None = None
     """k_e (N/m) seen by E pressing the object on the table: slope of press force vs E height.
 
     The hand, tool down over the object's centre, presses along −z_ws with a known force F under a
-    test controller τ = G + J_Eᵀ w (w: F along z, PD on x, y and attitude, joint damping) until at
-    rest; then F = k_e (z_0 − ws_z_E). Returns (k_e, forces, ws_z_E) with k_e the least-squares
-    slope −dF/dz (pad-object and object-table contacts in series, the object's weight included).
+    test controller τ = C q̇ + G + J_Eᵀ w (w: −F along z_ws, PD on x, y and attitude, joint damping;
+    gains for this check only) for settle_time; at rest, F = k_e (z_0 − ws_z_E). Returns
+    (k_e, forces, ws_z_E) with k_e the least-squares slope −dF/dz: pad-object and object-table
+    contacts in series.
     """
     scene = scene or SceneParams()
     model = build_model(cfg, scene)

@@ -18,7 +18,7 @@ from hicgen.symbolic.primitives import Primitives
 # (name, size) of every input, in order; n = number of joints.
 HIC_INPUTS = [
     ("q", "n"), ("qd", "n"), ("w_S", 6), ("x_des", 6), ("xd_des", 6), ("xdd_des", 6), ("F_des", 3),
-    ("s", 3), ("K", 6), ("D", 6), ("c", 3), ("K_f", 3), ("B_f", 3), ("null_gains", 4), ("mu", 1),
+    ("s", 3), ("K", 6), ("D", 6), ("c", 3), ("K_f", 3), ("B_f", 3), ("null_gains", 5), ("mu", 1),
     ("cos_min", 1),
 ]
 HIC_OUTPUTS = [

@@ -8,10 +8,12 @@ from hicgen.symbolic.euler import RateMap, wrap, zyx_from_R
 
 
 def gamma_0(prims, frames, q, qd, b_p_E, null_gains, cos_min):
-    """gamma_0 = J_im^T (K_p (x_im,des - x_im) - K_d xdot_im): link-4 altitude, link-5 third angle.
+    """gamma_0 = J_im^T (K_p (x_im,des - x_im) - K_d xdot_im): link-4 altitude, link-5 third angle
+    (held at phi_L5_des: the seed's 0 is convention-dependent; with this URDF's frames the arm plane is
+    vertical at pi).
 
     Returns (gamma_0, cos_theta_L5)."""
-    k_z, k_att, k_d, z_offset = null_gains[0], null_gains[1], null_gains[2], null_gains[3]
+    k_z, k_att, k_d, z_offset, phi_L5_des = (null_gains[i] for i in range(5))
     L4, L5 = frames.null_space_position, frames.null_space_attitude
     b_p_L4, _ = prims.pose(L4, q)
     _, b_R_L5 = prims.pose(L5, q)
@@ -19,7 +21,7 @@ def gamma_0(prims, frames, q, qd, b_p_E, null_gains, cos_min):
     T_inv = RateMap(Phi_L5, cos_theta_L5, cos_min).T_inv()
     J_im = ca.vertcat(prims.J(L4, q)[0:3, :], T_inv @ prims.J(L5, q)[3:6, :])
     e_z = b_p_E[2] + z_offset - b_p_L4[2]
-    e_att = wrap(0 - Phi_L5[2])
+    e_att = wrap(phi_L5_des - Phi_L5[2])
     wrench = -k_d * (J_im @ qd)
     wrench[2] = wrench[2] + k_z * e_z
     wrench[5] = wrench[5] + k_att * e_att

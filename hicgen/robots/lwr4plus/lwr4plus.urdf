@@ -10,8 +10,9 @@
   Frames used by the controller:
     lwr_base       base frame b (root, fixed to the world)
     ft_sensor_tool sensor frame S: the sensor's tool face, 0.041 m from the flange
-    contact_point  end-effector/contact frame E: 0.170 m from the flange, rotated by pi about x
-                   so that with the tool pointing down on a level table ws_R_E = I (Euler ZYX 0).
+    contact_point  end-effector/contact frame E: 0.170 m from the flange, rotated by pi about y
+                   (z_E = -z_flange, x_E = -x_flange), so that with the arm reaching along +x_b,
+                   the tool pointing down and A6 = 0, ws_R_E = I (Euler ZYX angles 0).
   The plate, sensor and hand inertias are simple solids (disc, disc, box) with the reference's
   mass and CoM.
 -->
@@ -179,11 +180,11 @@
     </inertial>
   </link>
 
-  <!-- Contact point E: 0.170 m from the flange (0.129 m past S), z_E = -z_flange. -->
+  <!-- Contact point E: 0.170 m from the flange (0.129 m past S), z_E = -z_flange, x_E = -x_flange. -->
   <joint name="hand_to_contact" type="fixed">
     <parent link="ft_sensor_tool"/>
     <child link="contact_point"/>
-    <origin xyz="0 0 0.129" rpy="3.14159265358979 0 0"/>
+    <origin xyz="0 0 0.129" rpy="0 3.14159265358979 0"/>
   </joint>
   <link name="contact_point"/>
 </robot>

@@ -1,0 +1,310 @@
+// Pinocchio C++ (double) baselines of the hicgen law (docs/law.md), for `make bench`.
+//
+// Built once into build/bench/libpinbaseline.so (-O3, the exporter's include dirs and defines,
+// -DNDEBUG) and loaded by bench/harness.c, which times them in the same loop as the generated code
+// and checks their outputs against it. Every entry point takes casadi's calling convention
+// (arg[i] = inputs of lwr4plus_hic_tau / lwr4plus_approach_tau in order, res[i] = outputs), so the
+// harness feeds every candidate the same buffers.
+//
+//   pinb_hic_best      the best straightforward implementation: crba (WORLD: M and the joint
+//                      Jacobians in one pass) + forwardKinematics(q, qd, 0) + rnea for C qd, frame
+//                      Jacobians, classical acceleration; the generated code's structure
+//                      (J_A = A J_S, one LLT of B, one LLT of J_S B^-1 J_S^T + mu I).
+//   pinb_hic_literal   the seed's formulas as written: computeMinverse, nonLinearEffects - G,
+//                      J_A = blkdiag(I, T^-1) ws_J_E, explicit 6x6 inverses of Lambda_S^-1 and
+//                      Lambda_A^-1, Jbar_S and the 7x7 null projector.
+//   pinb_approach_rnea tau = rnea(q, qd, a) (one O(n) pass; the best way to do this law).
+//   pinb_approach_crba tau = C qd + B a with crba + rnea(q, qd, 0) (the generated code's algorithm).
+//
+// Gravity: left out iff gravity_in_law == 0 (robot.gravity_compensated_by_robot), via a copy of the
+// model with zero gravity for the RNEA passes.
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+
+namespace {
+
+constexpr int NV = 7;  // the LWR4+; pinb_create refuses another model
+using V3 = Eigen::Vector3d;
+using M3 = Eigen::Matrix3d;
+using V6 = Eigen::Matrix<double, 6, 1>;
+using M6 = Eigen::Matrix<double, 6, 6>;
+using V7 = Eigen::Matrix<double, NV, 1>;
+using M7 = Eigen::Matrix<double, NV, NV>;
+using J6 = Eigen::Matrix<double, 6, NV>;
+using Map7 = Eigen::Map<const V7>;
+using Map6 = Eigen::Map<const V6>;
+using Map3 = Eigen::Map<const V3>;
+const auto LWA = pinocchio::LOCAL_WORLD_ALIGNED;
+
+struct Ctx {
+  pinocchio::Model model, model_h;  // model_h: the model used for h = C qd [+ G]
+  pinocchio::Data data;
+  pinocchio::FrameIndex S, E, L4, L5;
+  M3 ws_R_b;
+  V3 b_p_ws;
+  bool gravity_in_law;
+  V7 zero = V7::Zero();
+};
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// Euler ZYX from R (docs/law.md), cos(theta) = sqrt(R00^2 + R10^2) >= 0.
+V3 zyx(const M3 &R, double &cos_theta) {
+  cos_theta = std::sqrt(R(0, 0) * R(0, 0) + R(1, 0) * R(1, 0));
+  return V3(std::atan2(R(1, 0), R(0, 0)), std::atan2(-R(2, 0), cos_theta), std::atan2(R(2, 1), R(2, 2)));
+}
+
+// T, T^-1, T_dot with cos(theta) -> c_bar = max(cos(theta), cos_min).
+struct Rates {
+  double sp, cp, st, cb;
+  Rates(const V3 &Phi, double cos_theta, double cos_min)
+      : sp(std::sin(Phi[0])), cp(std::cos(Phi[0])), st(std::sin(Phi[1])), cb(std::fmax(cos_theta, cos_min)) {}
+  M3 T() const { return (M3() << 0, -sp, cp * cb, 0, cp, sp * cb, 1, 0, -st).finished(); }
+  M3 Tinv() const {
+    return (M3() << cp * st / cb, sp * st / cb, 1, -sp, cp, 0, cp / cb, sp / cb, 0).finished();
+  }
+  M3 Tdot(const V3 &Pd) const {
+    return (M3() << 0, -cp * Pd[0], -sp * Pd[0] * cb - cp * st * Pd[1], 0, -sp * Pd[0],
+            cp * Pd[0] * cb - sp * st * Pd[1], 0, 0, -cb * Pd[1])
+        .finished();
+  }
+};
+
+M3 skew(const V3 &r) { return (M3() << 0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0).finished(); }
+
+// Outer loop (HIC): a_cmd from x, xd, ws_F and the references (docs/law.md).
+V6 outer_loop(const double *const *arg, const V6 &x, const V6 &xd, const V3 &ws_F) {
+  Map6 x_des(arg[3]), xd_des(arg[4]), xdd_des(arg[5]), K(arg[8]), D(arg[9]);
+  Map3 F_des(arg[6]), s(arg[7]), c(arg[10]), K_f(arg[11]), B_f(arg[12]);
+  V6 e = x_des - x;
+  for (int i = 3; i < 6; ++i) e[i] = wrap(e[i]);
+  V6 a_pos = xdd_des + D.cwiseProduct(xd_des - xd) + K.cwiseProduct(e);
+  a_pos.head<3>() -= c.cwiseProduct(ws_F);
+  V3 a_force = -B_f.cwiseProduct(xd.head<3>()) + K_f.cwiseProduct(F_des - ws_F);
+  V6 a = a_pos;
+  for (int i = 0; i < 3; ++i) a[i] = (1.0 - s[i]) * a_pos[i] + s[i] * a_force[i];
+  return a;
+}
+
+// Null space: gamma_0 = J_im^T (diag(0,0,k_z,0,0,k_att) e_im - k_d J_im qd); returns cos(theta_L5).
+double null_space(Ctx &c, const double *const *arg, const J6 &J_L4, const J6 &J_L5, const V3 &b_p_E, V7 &gamma_0) {
+  const double *ng = arg[13];
+  const auto &oL4 = c.data.oMf[c.L4], &oL5 = c.data.oMf[c.L5];
+  double cos_L5;
+  V3 Phi_L5 = zyx(oL5.rotation(), cos_L5);
+  J6 J_im;
+  J_im.topRows<3>() = J_L4.topRows<3>();
+  J_im.bottomRows<3>() = Rates(Phi_L5, cos_L5, arg[15][0]).Tinv() * J_L5.bottomRows<3>();
+  V6 w = -ng[2] * (J_im * Map7(arg[1]));
+  w[2] += ng[0] * (b_p_E[2] + ng[3] - oL4.translation()[2]);
+  w[5] += ng[1] * wrap(0.0 - Phi_L5[2]);
+  gamma_0 = J_im.transpose() * w;
+  return cos_L5;
+}
+
+void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V6 &a, const V3 &ws_F,
+           double pivot_min, double cos_theta, double cos_L5) {
+  Eigen::Map<V7>(res[0]) = tau;
+  Eigen::Map<V6>(res[1]) = x;
+  Eigen::Map<V6>(res[2]) = xd;
+  Eigen::Map<V6>(res[3]) = a;
+  Eigen::Map<V3>(res[4]) = ws_F;
+  res[5][0] = pivot_min;
+  res[6][0] = cos_theta;
+  res[7][0] = cos_L5;
+}
+
+}  // namespace
+
+extern "C" {
+
+void *pinb_create(const char *urdf, const char *S, const char *E, const char *L4, const char *L5,
+                  const double *b_p_ws, const double *b_R_ws_rowmajor, int gravity_in_law) {
+  try {
+    auto *c = new Ctx;
+    pinocchio::urdf::buildModel(urdf, c->model);
+    if (c->model.nv != NV || c->model.nq != NV) {
+      std::fprintf(stderr, "pinb_create: %s has nv = %d, the baseline is built for %d\n", urdf, c->model.nv, NV);
+      delete c;
+      return nullptr;
+    }
+    c->model_h = c->model;
+    if (!gravity_in_law) c->model_h.gravity.setZero();
+    c->data = pinocchio::Data(c->model);
+    c->S = c->model.getFrameId(S);
+    c->E = c->model.getFrameId(E);
+    c->L4 = c->model.getFrameId(L4);
+    c->L5 = c->model.getFrameId(L5);
+    c->b_p_ws = Map3(b_p_ws);
+    c->ws_R_b = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b_R_ws_rowmajor).transpose();
+    c->gravity_in_law = gravity_in_law != 0;
+    return c;
+  } catch (const std::exception &e) {
+    std::fprintf(stderr, "pinb_create: %s\n", e.what());
+    return nullptr;
+  }
+}
+
+int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
+  Ctx &c = *static_cast<Ctx *>(ctx);
+  auto &m = c.model;
+  auto &d = c.data;
+  Map7 q(arg[0]), qd(arg[1]);
+  Map6 w_S(arg[2]);
+  const double mu = arg[14][0], cos_min = arg[15][0];
+
+  pinocchio::crba(m, d, q, pinocchio::Convention::WORLD);  // data.M (upper) and data.J
+  pinocchio::forwardKinematics(m, d, q, qd, c.zero);       // oMi, v, a (qdd = 0)
+  const V7 h = pinocchio::rnea(c.model_h, d, q, qd, c.zero);  // C qd [+ G]
+  for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(m, d, f);
+  J6 J_S, J_L4, J_L5;
+  J_S.setZero(); J_L4.setZero(); J_L5.setZero();
+  pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
+  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
+  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
+  const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
+
+  // operational state of E in ws; ws twist of E from J_S (same body): v_E = v_S + w x r
+  const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
+  double cos_theta;
+  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), cos_theta);
+  const Rates rt(Phi, cos_theta, cos_min);
+  const M3 Ti = rt.Tinv();
+  const V6 b_V_S = J_S * qd;
+  const V3 ws_v_E = c.ws_R_b * (b_V_S.head<3>() + b_V_S.tail<3>().cross(r)), ws_w = c.ws_R_b * b_V_S.tail<3>();
+  V6 x, xd, Jdot_A_qd;
+  x << c.ws_R_b * (b_p_E - c.b_p_ws), Phi;
+  const V3 Phi_dot = Ti * ws_w;
+  xd << ws_v_E, Phi_dot;
+  Jdot_A_qd << c.ws_R_b * b_Jdot_qd_E.head<3>(),
+      Ti * (c.ws_R_b * b_Jdot_qd_E.tail<3>() - rt.Tdot(Phi_dot) * Phi_dot);
+  const V3 ws_F = c.ws_R_b * w_S.head<3>();
+  const V6 a = outer_loop(arg, x, xd, ws_F);
+  V7 gamma_0;
+  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
+
+  // inner loop: one LLT of B, one of Lambda_S^-1; Lambda_A = Lambda_S A^-1
+  const M7 B = d.M.selfadjointView<Eigen::Upper>();
+  const Eigen::LLT<M7> llt_B(B);
+  const Eigen::Matrix<double, NV, 6> Binv_JT = llt_B.solve(J_S.transpose());
+  const M6 Lsi = J_S * Binv_JT + mu * M6::Identity();
+  const Eigen::LLT<M6> llt_L(Lsi);
+  const double pivot_min = llt_L.matrixLLT().diagonal().cwiseAbs2().minCoeff();  // = min D of LDL^T
+  const V6 u = a - Jdot_A_qd;  // A^-1 u = shift_E_to_S rot_ws^T blkdiag(I, T) u
+  const V3 b_u_w = c.ws_R_b.transpose() * (rt.T() * u.tail<3>());
+  V6 Ainv_u;
+  Ainv_u << c.ws_R_b.transpose() * u.head<3>() + r.cross(b_u_w), b_u_w;
+  const V6 wrench = llt_L.solve(Ainv_u - Binv_JT.transpose() * gamma_0);
+  const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
+  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  return 0;
+}
+
+int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
+  Ctx &c = *static_cast<Ctx *>(ctx);
+  auto &m = c.model;
+  auto &d = c.data;
+  Map7 q(arg[0]), qd(arg[1]);
+  Map6 w_S(arg[2]);
+  const double mu = arg[14][0], cos_min = arg[15][0];
+
+  pinocchio::computeMinverse(m, d, q);
+  M7 Binv = d.Minv;
+  Binv.triangularView<Eigen::StrictlyLower>() = Binv.transpose();
+  V7 h = pinocchio::nonLinearEffects(m, d, q, qd);
+  if (!c.gravity_in_law) h -= pinocchio::computeGeneralizedGravity(m, d, q);
+  pinocchio::computeJointJacobians(m, d, q);
+  pinocchio::forwardKinematics(m, d, q, qd, c.zero);
+  pinocchio::updateFramePlacements(m, d);
+  J6 J_S, J_E, J_L4, J_L5;
+  J_S.setZero(); J_E.setZero(); J_L4.setZero(); J_L5.setZero();
+  pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
+  pinocchio::getFrameJacobian(m, d, c.E, LWA, J_E);
+  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
+  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
+  const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
+
+  const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
+  double cos_theta;
+  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), cos_theta);
+  const Rates rt(Phi, cos_theta, cos_min);
+  const M3 Ti = rt.Tinv();
+  M6 rot_ws = M6::Zero(), blk_Ti = M6::Identity(), shift = M6::Identity();
+  rot_ws.topLeftCorner<3, 3>() = c.ws_R_b;
+  rot_ws.bottomRightCorner<3, 3>() = c.ws_R_b;
+  blk_Ti.bottomRightCorner<3, 3>() = Ti;
+  shift.topRightCorner<3, 3>() = -skew(r);
+  const J6 ws_J_E = rot_ws * J_E;
+  const J6 J_A = blk_Ti * ws_J_E;
+  V6 x;
+  x << c.ws_R_b * (b_p_E - c.b_p_ws), Phi;
+  const V6 xd = J_A * qd;
+  M6 blk_TiTdTi = M6::Zero();
+  blk_TiTdTi.bottomRightCorner<3, 3>() = -Ti * rt.Tdot(xd.tail<3>()) * Ti;
+  const V6 Jdot_A_qd = blk_TiTdTi * (ws_J_E * qd) + blk_Ti * rot_ws * b_Jdot_qd_E;
+  const V3 ws_F = c.ws_R_b * w_S.head<3>();
+  const V6 a = outer_loop(arg, x, xd, ws_F);
+  V7 gamma_0;
+  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
+
+  const M6 A = blk_Ti * rot_ws * shift;
+  const M6 Lsi = J_S * Binv * J_S.transpose() + mu * M6::Identity();
+  const M6 Lambda_S = Lsi.inverse();
+  const M6 Lambda_A = (J_A * Binv * J_S.transpose() + mu * A).inverse();
+  const Eigen::Matrix<double, NV, 6> Jbar_S = Binv * J_S.transpose() * Lambda_S;
+  const M7 N = M7::Identity() - J_S.transpose() * Jbar_S.transpose();
+  const V7 tau = h + J_S.transpose() * (Lambda_A * a - Lambda_A * Jdot_A_qd + w_S) + N * gamma_0;
+  // pivot_min: smallest pivot of the unpivoted LDL^T of Lambda_S^-1 (as the reference reports it)
+  double dpiv[6], L[6][6], pivot_min = INFINITY;
+  for (int j = 0; j < 6; ++j) {
+    double s = Lsi(j, j);
+    for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k] * dpiv[k];
+    dpiv[j] = s;
+    pivot_min = std::fmin(pivot_min, s);
+    for (int i = j + 1; i < 6; ++i) {
+      double t = Lsi(i, j);
+      for (int k = 0; k < j; ++k) t -= L[i][k] * L[j][k] * dpiv[k];
+      L[i][j] = t / s;
+    }
+  }
+  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  return 0;
+}
+
+// approach_tau inputs: q, qd, q_d, qd_d, qdd_d, K_p, K_d -> tau
+static V7 p2p_acceleration(const double *const *arg) {
+  Map7 q(arg[0]), qd(arg[1]), q_d(arg[2]), qd_d(arg[3]), qdd_d(arg[4]), K_p(arg[5]), K_d(arg[6]);
+  return qdd_d + K_d.cwiseProduct(qd_d - qd) + K_p.cwiseProduct(q_d - q);
+}
+
+int pinb_approach_rnea(void *ctx, const double *const *arg, double *const *res) {
+  Ctx &c = *static_cast<Ctx *>(ctx);
+  Eigen::Map<V7>(res[0]) = pinocchio::rnea(c.model_h, c.data, Map7(arg[0]), Map7(arg[1]), p2p_acceleration(arg));
+  return 0;
+}
+
+int pinb_approach_crba(void *ctx, const double *const *arg, double *const *res) {
+  Ctx &c = *static_cast<Ctx *>(ctx);
+  Map7 q(arg[0]), qd(arg[1]);
+  pinocchio::crba(c.model, c.data, q, pinocchio::Convention::WORLD);
+  const V7 h = pinocchio::rnea(c.model_h, c.data, q, qd, c.zero);
+  const M7 B = c.data.M.selfadjointView<Eigen::Upper>();
+  Eigen::Map<V7>(res[0]) = h + B * p2p_acceleration(arg);
+  return 0;
+}
+
+}  // extern "C"
