@@ -45,6 +45,7 @@ CONTROLLER_FIELDS = (
     ("null_gains", 5, None, False, "k_z, k_att, k_d, z_offset, phi_L5_des of the null-space task"),
     ("approach_K_p", "n", 0.0, False, "approach joint stiffness"),
     ("approach_K_d", "n", 0.0, False, "approach joint damping"),
+    ("ft_cutoff_hz", 1, None, False, "first-order low-pass of the F/T reading (Hz), <= 0 disables"),
     ("tau_rate_max", 1, None, False, "torque rate limit (Nm/s), <= 0 disables"),
     ("cos_min", 1, 0.0, True, "Euler guard: cos(theta) of E under this is a fault"),
     ("pivot_min", 1, 0.0, True, "LDL pivot bound of J_S B^-1 J_S^T for the damped fallback"),

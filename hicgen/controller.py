@@ -131,6 +131,18 @@ class Runtime:
         self._p = self._params_array()
         return int(self._fn("init")(self._buf, self._p.ctypes.data_as(_DBL_P)))
 
+    def set_params(self, **changes) -> int:
+        """Change parameters without resetting the runtime's state; returns 0 or HICGEN_BAD_PARAMS."""
+        candidate = {**self.params, **{k: np.asarray(v, dtype=float).reshape(-1) for k, v in changes.items()}}
+        old, self.params = self.params, candidate
+        p = self._params_array()
+        st = int(self._fn("set_params")(self._buf, p.ctypes.data_as(_DBL_P)))
+        if st:
+            self.params = old
+        else:
+            self._p = p
+        return st
+
     def approach_start(self, q0, q_f, T: float) -> int:
         q0, q_f = self._vec(q0, self.n), self._vec(q_f, self.n)
         return int(self._fn("approach_start")(self._buf, q0.ctypes.data_as(_DBL_P), q_f.ctypes.data_as(_DBL_P),

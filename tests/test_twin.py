@@ -62,7 +62,7 @@ def test_robot_dofs_come_first_and_object_is_decoupled(mj_model, pin_model):
     M = np.zeros((mj_model.nv, mj_model.nv))
     mujoco.mj_fullM(mj_model, data, M)
     others = np.setdiff1d(np.arange(mj_model.nv), dof)
-    assert len(others) == 6 and np.all(M[np.ix_(dof, others)] == 0.0)
+    assert len(others) == 3 and np.all(M[np.ix_(dof, others)] == 0.0)  # object: x, y, yaw on the table
 
 
 def test_robot_has_no_hidden_dynamics(cfg, mj_model):
@@ -214,36 +214,39 @@ def test_hand_object_friction_exceeds_object_table_friction(mj_model):
         (i,) = [i for i in range(mj_model.npair) if {mj_model.pair_geom1[i], mj_model.pair_geom2[i]} == ids]
         return mj_model.pair_friction[i, 0]
 
-    assert pair_mu(twin.PAD_GEOM, twin.OBJECT_GEOM) > pair_mu(twin.OBJECT_GEOM, twin.TABLE_GEOM)
+    scene = twin.SceneParams()
+    assert all(pair_mu(g, twin.OBJECT_GEOM) > scene.friction_object_table for g in twin.PAD_CONTACT_GEOMS)
+    # the table's Coulomb friction at the design load sits on the object's planar joints
+    body = twin.object_body_id(mj_model)
+    dofs = range(mj_model.body_dofadr[body], mj_model.body_dofadr[body] + 2)
+    expected = scene.friction_object_table * (scene.object_friction_load + scene.object_mass * 9.81)
+    assert np.allclose(mj_model.dof_frictionloss[list(dofs)], expected)
     # only the explicit pairs collide: every geom is excluded from the contype/conaffinity pass
     assert np.all(mj_model.geom_contype == 0) and np.all(mj_model.geom_conaffinity == 0)
 
 
-def test_thin_object_settles_flat_on_the_table(cfg, mj_model):
+def test_thin_object_lies_on_the_table_and_friction_holds_it(cfg, mj_model):
+    """Bottom face on the table top (z_ws = 0); untouched, the table friction keeps it in place."""
     scene, data = twin.SceneParams(), mujoco.MjData(mj_model)
     dof, body = twin.joint_dof_adr(mj_model), twin.object_body_id(mj_model)
-    adr = mj_model.jnt_qposadr[mj_model.body_jntadr[body]]
-    data.qpos[adr + 2] += 0.005  # dropped from 5 mm; the arm (q = 0, straight up) is held at rest
-    start = data.qpos[adr:adr + 3].copy()
+    mujoco.mj_forward(mj_model, data)
+    start = data.xpos[body].copy()
     for _ in range(round(1.0 / mj_model.opt.timestep)):
         mujoco.mj_forward(mj_model, data)
-        data.qfrc_applied[dof] = data.qfrc_bias[dof]
+        data.qfrc_applied[dof] = data.qfrc_bias[dof]  # the arm (q = 0, straight up) is held at rest
+        data.xfrc_applied[body, 0] = 0.5 * scene.friction_object_table * scene.object_friction_load  # a push below the friction
         mujoco.mj_step(mj_model, data)
     mujoco.mj_forward(mj_model, data)
     b_R_ws, b_p_ws = twin.b_R_ws(cfg), np.array(cfg.frames.b_p_ws)
-    R = b_R_ws.T @ data.xmat[body].reshape(3, 3)
-    half = np.array(scene.object_size) / 2
-    corners = np.array([[sx, sy, -1.0] for sx in (-1, 1) for sy in (-1, 1)]) * half
-    bottom_z = (b_R_ws.T @ (data.xpos[body] - b_p_ws))[2] + corners @ R[2]
-    assert np.all(np.abs(bottom_z) < 1e-3), bottom_z
-    assert np.linalg.norm(data.qvel[mj_model.body_dofadr[body]:][:6]) < 1e-3
-    assert np.linalg.norm((data.xpos[body] - start)[:2]) < 1e-3
+    bottom_z = (b_R_ws.T @ (data.xpos[body] - b_p_ws))[2] - scene.object_size[2] / 2
+    assert abs(bottom_z) < 1e-12
+    assert np.linalg.norm(data.xpos[body] - start) < 1e-4
 
 
 @pytest.mark.parametrize("timestep", [1e-3, 5e-4])
-def test_contact_stiffness_is_linear_about_2e4_N_per_m(cfg, timestep):
+def test_contact_stiffness_is_linear_about_1_5e4_N_per_m(cfg, timestep):
     k_e, forces, heights = twin.measure_contact_stiffness(cfg, twin.SceneParams(timestep=timestep))
     secant = -np.diff(forces) / np.diff(heights)
-    assert 1.5e4 < k_e < 2.5e4, k_e
+    assert 1.2e4 < k_e < 1.8e4, k_e
     assert np.all(np.abs(secant / k_e - 1.0) < 0.01), secant
     assert np.all(heights > 0.5 * twin.SceneParams().object_size[2])  # pad far from the table at 20 N

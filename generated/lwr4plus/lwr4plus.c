@@ -62,6 +62,7 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->approach_K_d[4] = 30.0;
   p->approach_K_d[5] = 30.0;
   p->approach_K_d[6] = 30.0;
+  p->ft_cutoff_hz = 30.0;
   p->tau_rate_max = 1000.0;
   p->cos_min = 0.05;
   p->pivot_min = 1e-06;
@@ -141,13 +142,27 @@ static uint32_t check_work(void) {
   return 0;
 }
 
+static double ft_alpha(const lwr4plus_params *p) {
+  return p->ft_cutoff_hz > 0.0 ? 1.0 - exp(-2.0 * 3.14159265358979323846 * p->ft_cutoff_hz * p->dt) : 1.0;
+}
+
 uint32_t lwr4plus_init(lwr4plus_controller *c, const lwr4plus_params *p) {
   memset(c, 0, sizeof *c);
   c->p = *p;
+  c->ft_alpha = ft_alpha(p);
   c->status = check_params(p) | check_work();
   c->latched = c->status;
   c->initialized = (c->status == 0);
   return c->status;
+}
+
+uint32_t lwr4plus_set_params(lwr4plus_controller *c, const lwr4plus_params *p) {
+  const uint32_t st = check_params(p);
+  if (st == 0) {
+    c->p = *p;
+    c->ft_alpha = ft_alpha(p);
+  }
+  return st;
 }
 
 void lwr4plus_clear_faults(lwr4plus_controller *c) {
@@ -244,6 +259,7 @@ uint32_t lwr4plus_step_approach(lwr4plus_controller *c, const double q[NJ], doub
   }
   if (!all_finite(q, NJ)) return fault_step(c, 0, tau, HICGEN_NONFINITE_INPUT);
   update_velocity(c, q);
+  c->have_w = 0; /* the F/T filter restarts on the next HIC step */
   if (c->traj_T <= 0.0) st |= HICGEN_NO_TRAJECTORY;
   if ((st | c->latched) & HICGEN_FAULT_MASK) return fault_step(c, q, tau, st);
   lwr4plus_quintic(c->traj_t, c->traj_T, &s, &sd, &sdd);
@@ -290,7 +306,10 @@ uint32_t lwr4plus_step_hic(lwr4plus_controller *c, const double q[NJ], const dou
     const double ds = c->p.s_rate * c->p.dt;
     c->s[i] += clamp(clamp(ref->s[i], 0.0, 1.0) - c->s[i], -ds, ds);
   }
-  c->arg[0] = q; c->arg[1] = w_meas; c->arg[2] = c->p.theta_ft;
+  for (i = 0; i < 6; ++i)
+    c->w_filt[i] = c->have_w ? c->w_filt[i] + c->ft_alpha * (w_meas[i] - c->w_filt[i]) : w_meas[i];
+  c->have_w = 1;
+  c->arg[0] = q; c->arg[1] = c->w_filt; c->arg[2] = c->p.theta_ft;
   c->res[0] = c->w_S;
   if (lwr4plus_ft_wrench(c->arg, c->res, c->iw, c->w, 0) != 0 || eval_hic(c, q, ref, &mu_exact, tau) != 0)
     return fault_step(c, q, tau, st | HICGEN_NONFINITE_OUTPUT);

@@ -54,6 +54,7 @@ typedef struct {
   double null_gains[5];           /* k_z, k_att, k_d, z_offset, phi_L5_des of the null-space task */
   double approach_K_p[7];         /* approach joint stiffness */
   double approach_K_d[7];         /* approach joint damping */
+  double ft_cutoff_hz;            /* first-order low-pass of the F/T reading (Hz), <= 0 disables */
   double tau_rate_max;            /* torque rate limit (Nm/s), <= 0 disables */
   double cos_min;                 /* Euler guard: cos(theta) of E under this is a fault */
   double pivot_min;               /* LDL pivot bound of J_S B^-1 J_S^T for the damped fallback */
@@ -78,6 +79,9 @@ typedef struct {
   int have_prev;
   /* ramped selection, last torque (rate limit), approach trajectory */
   double s[3], tau_prev[7];
+  /* F/T low-pass: w_filt += ft_alpha (w_meas - w_filt), ft_alpha = 1 - exp(-2 pi ft_cutoff_hz dt) */
+  double w_filt[6], ft_alpha;
+  int have_w;
   double traj_q0[7], traj_qf[7], traj_T, traj_t;
   /* diagnostics of the last HIC step */
   double w_S[6], x[6], xd[6], a_cmd[6], ws_F[3], pivot_min, cos_theta, cos_theta_L5;
@@ -94,6 +98,9 @@ typedef struct {
 void lwr4plus_default_params(lwr4plus_params *p);
 /* Validates p (finite, ranges), checks the work sizes; returns 0 or fault bits. */
 uint32_t lwr4plus_init(lwr4plus_controller *c, const lwr4plus_params *p);
+/* Replace the parameters without resetting the state (estimator, ramps, last torque); refused (and
+ * nothing changed) when p is invalid: returns HICGEN_BAD_PARAMS. */
+uint32_t lwr4plus_set_params(lwr4plus_controller *c, const lwr4plus_params *p);
 /* Start a quintic joint trajectory from q0 to q_f over T seconds (zero end velocity/acceleration). */
 uint32_t lwr4plus_approach_start(lwr4plus_controller *c, const double q0[7], const double q_f[7], double T);
 /* Approach phase: joint-space inverse dynamics along the trajectory. Input: measured q. */

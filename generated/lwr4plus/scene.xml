@@ -48,6 +48,10 @@
                           <site name="ft_site" group="2"/>
                           <body name="contact_point" pos="0 0 0.129" quat="0 0 1 0">
                             <geom name="hand_pad" size="0.025 0.025 0.0025" pos="0 0 0.0025" type="box" contype="0" conaffinity="0" rgba="0.2 0.8 0.2 1"/>
+                            <geom name="hand_pad_0" size="0.004" pos="0.021 0.021 0.004" contype="0" conaffinity="0" rgba="0.1 0.5 0.1 1"/>
+                            <geom name="hand_pad_1" size="0.004" pos="-0.021 0.021 0.004" contype="0" conaffinity="0" rgba="0.1 0.5 0.1 1"/>
+                            <geom name="hand_pad_2" size="0.004" pos="-0.021 -0.021 0.004" contype="0" conaffinity="0" rgba="0.1 0.5 0.1 1"/>
+                            <geom name="hand_pad_3" size="0.004" pos="0.021 -0.021 0.004" contype="0" conaffinity="0" rgba="0.1 0.5 0.1 1"/>
                           </body>
                         </body>
                       </body>
@@ -62,15 +66,22 @@
     </body>
     <body name="object" pos="0.55 0 0.0515">
       <inertial pos="0 0 0" mass="0.1" diaginertia="8.34083e-05 0.000187575 0.000270833"/>
-      <joint name="object" type="free"/>
+      <joint name="object_x" type="slide" solimpfriction="0.999 0.999" frictionloss="1.7943" axis="1 0 0"/>
+      <joint name="object_y" type="slide" solimpfriction="0.999 0.999" frictionloss="1.7943" axis="0 1 0"/>
+      <joint name="object_yaw" solimpfriction="0.999 0.999" frictionloss="0.080868"/>
       <geom name="object" size="0.075 0.05 0.0015" type="box" contype="0" conaffinity="0" rgba="0.2 0.4 0.9 1"/>
     </body>
   </worldbody>
 
   <contact>
-    <pair geom1="hand_pad" geom2="object" name="hand_pad-object" friction="1 1 0 0 0" solref="0.01" solimp="0.9 0.9"/>
-    <pair geom1="table" geom2="object" name="object-table" friction="0.3 0.3 0 0 0" solref="0.01" solimp="0.9 0.9"/>
-    <pair geom1="table" geom2="hand_pad" name="hand_pad-table" friction="1 1 0 0 0" solref="0.01" solimp="0.9 0.9"/>
+    <pair geom1="hand_pad_0" geom2="object" name="hand_pad_0-object" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="hand_pad_1" geom2="object" name="hand_pad_1-object" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="hand_pad_2" geom2="object" name="hand_pad_2-object" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="hand_pad_3" geom2="object" name="hand_pad_3-object" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="hand_pad_0" name="hand_pad_0-table" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="hand_pad_1" name="hand_pad_1-table" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="hand_pad_2" name="hand_pad_2-table" friction="1 1 0 0 0" solimp="0.9 0.9"/>
+    <pair geom1="table" geom2="hand_pad_3" name="hand_pad_3-table" friction="1 1 0 0 0" solimp="0.9 0.9"/>
   </contact>
 
   <actuator>

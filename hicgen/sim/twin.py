@@ -15,17 +15,14 @@ a flat square pad on the end-effector body E whose bottom face contains E's orig
 up the tool). Only explicit contact pairs collide: pad-object, object-table, pad-table; every geom
 has contype = conaffinity = 0 (robot link capsules are visual only, group 1).
 
-Contact model (all three pairs): solref = (timeconst 0.01 s, dampratio 1), the positive form, so
-MuJoCo scales spring and damper to the effective mass and the contact mode keeps that time constant
-and damping ratio at dt = 1 ms or 0.5 ms; solimp d = dmin = dmax = 0.9, so the impedance does not
-depend on depth and the contact is a linear spring. Its static stiffness per contact point is
-k_c = 1 / (timeconst² dampratio² (1 − d) Â), Â = MuJoCo's diagonal estimate of the contact's inverse
-mass (≈ 1/object_mass here), and a face-on box pair has 4 points: ≈ 4e4 N/m per pair. Measured by
-`measure_contact_stiffness` (hand pressing the object onto the table with known forces, E height at
-rest): k_e = 1.99e4 N/m for pad-object and object-table in series, linear to 1e-4 over 5-20 N, at
-dt = 1 ms and 0.5 ms. E sinks 0.05 mm/N; at ≈ 55 N the overlaps reach the object's 3 mm and the pad
-meets the table, so keep contact forces ≲ 30 N or raise the stiffness. impratio = 10 (elliptic
-cones) keeps the soft-contact creep of the dragged object under the pad to ≈ 1 % of the distance.
+Contact model (pad spheres-object, pad spheres-table): solref = (timeconst 0.02 s, dampratio 1),
+the positive form, so MuJoCo scales spring and damper to the effective mass; solimp d = dmin =
+dmax = 0.9, so the impedance does not depend on depth and the contact is a linear spring.
+Measured by `measure_contact_stiffness` (hand pressing the object with known forces 5..20 N, E
+height at rest): k_e = 1.47e4 N/m, linear to 1e-4, the same at dt = 1 ms and 0.5 ms (a stiff
+rubber finger pad on a plastic plate); E sinks 0.07 mm/N. impratio = 10 (elliptic cones) keeps
+the soft-contact creep of the object under the pad small. The table friction acts on the object's
+planar joints as dry friction with a near-rigid impedance (solimp_friction 0.999).
 
 F/T sign (checked numerically in tests/test_twin.py): MuJoCo's `force`/`torque` sensors on the
 site S of the hand body report the wrench the PARENT (sensor body) exerts on the CHILD subtree
@@ -53,7 +50,8 @@ from hicgen.config import RobotConfig
 TABLE_GEOM = "table"
 OBJECT_BODY = "object"
 OBJECT_GEOM = "object"
-PAD_GEOM = "hand_pad"
+PAD_GEOM = "hand_pad"          # visual pad; it collides through its corner spheres
+PAD_CONTACT_GEOMS = tuple(f"hand_pad_{i}" for i in range(4))
 FT_SITE = "ft_site"
 FT_FORCE_SENSOR = "ft_force"
 FT_TORQUE_SENSOR = "ft_torque"
@@ -75,7 +73,14 @@ class SceneParams:
     object_mass: float = 0.1
     object_xy_ws: tuple[float, float] = (0.0, 0.0)  # initial centre; it starts resting on the top
     pad_size: tuple[float, float, float] = (0.05, 0.05, 0.005)  # flat box on E, x, y, thickness
-    contact_solref: tuple[float, float] = (0.01, 1.0)  # (timeconst s, dampratio)
+    # The object slides on the table top through planar joints (x, y, yaw in ws) with Coulomb friction
+    # at the design normal load: MuJoCo's soft contacts between a 0.1 kg plate and the table chatter
+    # while sliding (the active contact set flickers at ~200 Hz and the normal force jumps 0..2x), which
+    # no solver setting removed; a planar joint keeps the table rigid and the friction smooth.
+    object_friction_load: float = 5.0  # normal load (N) of the hand at which the table friction is set
+    pad_contact_radius: float = 0.004  # four spheres under the pad's corners touch: stable contact points
+    # (box-box contacts flicker between 1 and 4 points while sliding, which makes the force jump)
+    contact_solref: tuple[float, float] = (0.02, 1.0)  # (timeconst s, dampratio)
     contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.9, 0.001, 0.5, 2.0)
     friction_hand_object: float = 1.0  # must exceed friction_object_table or the object stays
     friction_object_table: float = 0.3
@@ -137,10 +142,17 @@ def _add_link_visuals(base: mujoco.MjsBody, radius: float) -> None:
         _add_link_visuals(child, radius)
 
 
-def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjSpec:
-    """Robot from cfg.urdf + table, thin object, hand pad, F/T site and sensors, joint motors."""
+def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcomp: bool = False) -> mujoco.MjSpec:
+    """Robot from cfg.urdf + table, thin object, hand pad, F/T site and sensors, joint motors.
+
+    robot_gravcomp: the robot compensates its own gravity (FRI joint-impedance mode, K_j = 0): every
+    robot body gets gravcomp = 1 (MuJoCo counts gravcomp bodies at compile time, so set it here)."""
     scene = scene or SceneParams()
     spec = _robot_spec(cfg)
+    if robot_gravcomp:
+        for body in spec.bodies:
+            if body.name != "world":
+                body.gravcomp = 1.0
     spec.modelname = f"{cfg.name}_twin"
     spec.option.timestep = scene.timestep
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{scene.integrator.upper()}")
@@ -163,17 +175,29 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
                          mass=scene.object_mass, explicitinertial=True, ipos=[0.0, 0.0, 0.0],
                          inertia=[scene.object_mass / 12 * (b * b + c * c)
                                   for b, c in ((oy, oz), (ox, oz), (ox, oy))])
-    obj.add_freejoint(name=OBJECT_BODY)
+    # planar joints in ws axes (the body frame is ws-aligned): dry friction mu (N_load + m g) on x, y,
+    # and mu (N_load + m g) r on yaw with r = a quarter of the object's diagonal.
+    f_t = scene.friction_object_table * (scene.object_friction_load + scene.object_mass * 9.81)
+    r_yaw = 0.25 * float(np.hypot(ox, oy))
+    for name, kind, axis, loss in ((f"{OBJECT_BODY}_x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0], f_t),
+                                   (f"{OBJECT_BODY}_y", mujoco.mjtJoint.mjJNT_SLIDE, [0, 1, 0], f_t),
+                                   (f"{OBJECT_BODY}_yaw", mujoco.mjtJoint.mjJNT_HINGE, [0, 0, 1], f_t * r_yaw)):
+        obj.add_joint(name=name, type=kind, axis=axis, frictionloss=loss, solimp_friction=[0.999, 0.999, 0.001, 0.5, 2.0])
     obj.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[ox / 2, oy / 2, oz / 2],
                  contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.9, 1.0])
 
     px, py, pz = scene.pad_size
-    _body(spec, cfg.frames.end_effector, "end_effector").add_geom(
-        name=PAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[px / 2, py / 2, pz / 2],
-        pos=[0.0, 0.0, pz / 2], contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.2, 1.0])
-    for g1, g2, mu in ((PAD_GEOM, OBJECT_GEOM, scene.friction_hand_object),
-                       (OBJECT_GEOM, TABLE_GEOM, scene.friction_object_table),
-                       (PAD_GEOM, TABLE_GEOM, scene.friction_hand_table)):
+    ee = _body(spec, cfg.frames.end_effector, "end_effector")
+    ee.add_geom(name=PAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[px / 2, py / 2, pz / 2],
+                pos=[0.0, 0.0, pz / 2], contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.2, 1.0])
+    r = scene.pad_contact_radius
+    for name, (sx, sy) in zip(PAD_CONTACT_GEOMS, ((1, 1), (-1, 1), (-1, -1), (1, -1))):
+        ee.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
+                    pos=[sx * (px / 2 - r), sy * (py / 2 - r), r], contype=0, conaffinity=0,
+                    rgba=[0.1, 0.5, 0.1, 1.0])
+    pairs = [(g, OBJECT_GEOM, scene.friction_hand_object) for g in PAD_CONTACT_GEOMS]
+    pairs += [(g, TABLE_GEOM, scene.friction_hand_table) for g in PAD_CONTACT_GEOMS]
+    for g1, g2, mu in pairs:
         spec.add_pair(name=f"{g1}-{g2}", geomname1=g1, geomname2=g2, condim=3,
                       friction=[mu, mu, 0.0, 0.0, 0.0], solref=list(scene.contact_solref),
                       solimp=list(scene.contact_solimp))
@@ -194,9 +218,9 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjS
     return spec
 
 
-def build_model(cfg: RobotConfig, scene: SceneParams | None = None) -> mujoco.MjModel:
-    """Compiled twin (build_spec(cfg, scene).compile())."""
-    return build_spec(cfg, scene).compile()
+def build_model(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcomp: bool = False) -> mujoco.MjModel:
+    """Compiled twin (build_spec(cfg, scene, robot_gravcomp).compile())."""
+    return build_spec(cfg, scene, robot_gravcomp).compile()
 
 
 def write_scene(cfg: RobotConfig, path: str | Path, scene: SceneParams | None = None) -> Path:
@@ -213,8 +237,15 @@ def write_scene(cfg: RobotConfig, path: str | Path, scene: SceneParams | None = 
 
 
 def robot_joint_ids(model: mujoco.MjModel) -> np.ndarray:
-    """Ids of the robot's joints (every joint except the object's free joint), in URDF order."""
-    return np.array([j for j in range(model.njnt) if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE])
+    """Ids of the robot's joints (every joint not on the object), in URDF order."""
+    obj = model.body(OBJECT_BODY).id
+    return np.array([j for j in range(model.njnt) if model.jnt_bodyid[j] != obj])
+
+
+def robot_body_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the robot's bodies: the subtree of the first robot joint's root body (not world, table, object)."""
+    root = model.body_rootid[model.jnt_bodyid[robot_joint_ids(model)[0]]]
+    return np.array([b for b in range(1, model.nbody) if model.body_rootid[b] == root])
 
 
 def joint_qpos_adr(model: mujoco.MjModel) -> np.ndarray:
