@@ -46,8 +46,11 @@ inspect: $(PRIMS)/.stamp
 test: check-generated
 	$(PY) -m pytest -q; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$rc
 
+# Offscreen pictures: OSMesa when Debian's libosmesa6 is there, else EGL; the demo says when neither works.
+GL := $(shell ldconfig -p 2>/dev/null | grep -q libOSMesa && echo osmesa || echo egl)
+
 demo: $(VENV_STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(PY) -m hicgen.cli demo --config $(CONFIG) --out out/demo
+	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --out out/demo
 
 bench: $(PRIMS)/.stamp
 	$(PY) bench/run.py --config $(CONFIG) --out out/bench

@@ -37,6 +37,17 @@ def _inspect(args) -> None:
     print(f"derivation report: {args.report}")
 
 
+def _demo(args) -> None:
+    from hicgen.controller import load_controller
+    from hicgen.sim.demo import print_summary, run_demo
+
+    cfg = load_robot_config(args.config)
+    ctrl = load_controller(args.generated or f"generated/{cfg.name}")
+    seeds = tuple(range(args.seeds))
+    summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render)
+    print_summary(summary)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hicgen", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -58,6 +69,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--primitives", required=True)
     p.add_argument("--report", default="out/inspect/derivation.md")
     p.set_defaults(func=_inspect)
+
+    p = sub.add_parser("demo", help="the MuJoCo task end to end, headless; writes plots and summary.json")
+    p.add_argument("--config", required=True)
+    p.add_argument("--generated", default=None, help="generated controller folder (default generated/<robot>)")
+    p.add_argument("--out", default="out/demo")
+    p.add_argument("--seeds", type=int, default=5, help="number of sensor-noise seeds")
+    p.add_argument("--no-render", action="store_true")
+    p.set_defaults(func=_demo)
 
     args = parser.parse_args(argv)
     try:

@@ -37,9 +37,9 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->c[0] = 1.0;
   p->c[1] = 1.0;
   p->c[2] = 1.0;
-  p->K_f[0] = 3.0;
-  p->K_f[1] = 3.0;
-  p->K_f[2] = 3.0;
+  p->K_f[0] = 0.07;
+  p->K_f[1] = 0.07;
+  p->K_f[2] = 0.07;
   p->B_f[0] = 45.0;
   p->B_f[1] = 45.0;
   p->B_f[2] = 45.0;

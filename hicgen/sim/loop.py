@@ -54,6 +54,7 @@ class Simulation:
         self.t = 0.0
         self.phase = ""
         self.phases: list[dict] = []
+        self.snapshots: dict[str, np.ndarray] = {}  # qpos at the end of each phase (pictures)
 
     # --- state ---------------------------------------------------------------------------------
     def set_q(self, q) -> None:
@@ -101,6 +102,7 @@ class Simulation:
             for _ in range(self.decimation):
                 mujoco.mj_step(self.model, self.data)
             self.t = start + (k + 1) * dt
+        self.snapshots[phase] = self.data.qpos.copy()
 
     def _record(self, phase, q, w, tau, status, ref) -> None:
         d = self.runtime.diagnostics()
@@ -117,7 +119,7 @@ class Simulation:
         log["s"].append(d["s"])
         log["F_contact"].append(self.contact_normal_force())
         log["object"].append(self.object_pose_ws())
-        log["z_L4"].append(float(self.data.xpos[self.l4][2]))
+        log["b_p_L4"].append(self.data.xpos[self.l4].copy())
         ref = ref or {}
         log["x_des"].append(np.asarray(ref.get("x_des", np.full(6, np.nan)), float))
         log["F_des"].append(np.asarray(ref.get("F_des", np.full(3, np.nan)), float))
