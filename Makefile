@@ -24,7 +24,7 @@ include hicgen/exporter/build.mk
 exporter: $(EXPORTER)
 
 # Symbolic primitives of the robot (serialized casadi Functions), re-exported when the model changes.
-$(PRIMS)/.stamp: $(EXPORTER) $(CONFIG) $(wildcard hicgen/robots/$(ROBOT)/*.urdf) | $(VENV_STAMP)
+$(PRIMS)/.stamp: $(EXPORTER) $(CONFIG) $(wildcard hicgen/robots/$(ROBOT)/*.urdf) hicgen/exporter/__init__.py hicgen/model.py | $(VENV_STAMP)
 	$(PY) -m hicgen.cli export --config $(CONFIG) --out $(PRIMS) --exporter $(EXPORTER)
 	touch $@
 

@@ -6,6 +6,7 @@ import pinocchio as pin
 import pytest
 
 from conftest import random_q, rel_err
+from hicgen.model import load_arm_model
 
 N_STATES = 60
 TOL = 1e-12
@@ -21,8 +22,20 @@ def states(model):
     return [(random_q(model, rng), rng.normal(0.0, 1.5, model.nv)) for _ in range(N_STATES)]
 
 
-def test_mass_matrix_is_symmetric_crba(model, primitives_dir, states):
-    M = load(primitives_dir, "M")
+@pytest.fixture(scope="module")
+def arm_model(cfg):
+    return load_arm_model(cfg)
+
+
+@pytest.fixture(scope="module", params=["whole", "arm"])
+def variant(request, model, arm_model):
+    """(suffix, Pinocchio model): the whole robot, and the arm up to S (payload past S removed)."""
+    return ("", model) if request.param == "whole" else ("_arm", arm_model)
+
+
+def test_mass_matrix_is_symmetric_crba(variant, primitives_dir, states):
+    suffix, model = variant
+    M = load(primitives_dir, "M" + suffix)
     data = model.createData()
     for q, _ in states:
         ref = pin.crba(model, data, q)
@@ -32,8 +45,9 @@ def test_mass_matrix_is_symmetric_crba(model, primitives_dir, states):
         assert rel_err(out, ref) < TOL
 
 
-def test_mass_matrix_inverse_is_inverse(model, primitives_dir, states):
-    Minv = load(primitives_dir, "Minv")
+def test_mass_matrix_inverse_is_inverse(variant, primitives_dir, states):
+    suffix, model = variant
+    Minv = load(primitives_dir, "Minv" + suffix)
     data = model.createData()
     for q, _ in states:
         ref = pin.computeMinverse(model, data, q)
@@ -43,12 +57,14 @@ def test_mass_matrix_inverse_is_inverse(model, primitives_dir, states):
         assert rel_err(out @ pin.crba(model, data, q), np.eye(model.nv)) < 1e-11
 
 
-def test_coriolis_and_gravity_equal_rnea(model, primitives_dir, states):
-    C_qdot, g = load(primitives_dir, "C_qdot"), load(primitives_dir, "g")
-    data = model.createData()
+def test_coriolis_and_gravity_equal_rnea(variant, model, primitives_dir, states):
+    suffix, variant_model = variant
+    C_qdot, g = load(primitives_dir, "C_qdot" + suffix), load(primitives_dir, "g")
+    data, vdata = model.createData(), variant_model.createData()
     for q, v in states:
-        g_ref = pin.computeGeneralizedGravity(model, data, q)
-        c_ref = pin.rnea(model, data, q, v, np.zeros(model.nv)) - g_ref
+        g_ref = pin.computeGeneralizedGravity(model, data, q)  # g is always the whole robot's
+        c_ref = pin.rnea(variant_model, vdata, q, v, np.zeros(model.nv)) - pin.computeGeneralizedGravity(
+            variant_model, vdata, q)
         assert rel_err(np.array(g(q)).ravel(), g_ref) < TOL
         assert rel_err(np.array(C_qdot(q, v)).ravel(), c_ref) < TOL
 
@@ -82,3 +98,40 @@ def test_drift_equals_finite_difference_of_jacobian(cfg, primitives_dir, model, 
         q, v = random_q(model, rng), rng.normal(0.0, 1.0, model.nv)
         fd = (np.array(J(q + h * v)) - np.array(J(q - h * v))) @ v / (2 * h)
         assert rel_err(np.array(Jdot_qdot(q, v)).ravel(), fd) < 1e-7
+
+
+def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(cfg, model, arm_model):
+    """Newton-Euler split at S: rnea_whole(q, v, a) = rnea_arm(q, v, a) + J_S^T W, W the wrench that moves
+    the payload past S (its spatial inertia about S times S's acceleration, plus the velocity and gravity
+    terms). That is what the F/T sensor measures besides the contact, so the HIC law uses the arm's M, C."""
+    rng = np.random.default_rng(9)
+    sid = model.getFrameId(cfg.frames.sensor)
+    d_w, d_a = model.createData(), arm_model.createData()
+    whole_mass = sum(i.mass for i in model.inertias)
+    payload_mass = whole_mass - sum(i.mass for i in arm_model.inertias)
+    assert abs(payload_mass - 0.818) < 1e-12  # the hand of the reference setup
+    # the payload's spatial inertia about S, in S axes: from the URDF, as Pinocchio reads it
+    import xml.etree.ElementTree as ET
+    from hicgen.model import payload_links
+
+    link = {l.get("name"): l for l in ET.parse(cfg.urdf).getroot().iter("link")}[cfg.frames.sensor]
+    inertial = link.find("inertial")
+    com = np.array([float(x) for x in inertial.find("origin").get("xyz").split()])
+    I = inertial.find("inertia")
+    Ic = np.array([[float(I.get("ixx")), float(I.get("ixy")), float(I.get("ixz"))],
+                   [float(I.get("ixy")), float(I.get("iyy")), float(I.get("iyz"))],
+                   [float(I.get("ixz")), float(I.get("iyz")), float(I.get("izz"))]])
+    assert payload_links(cfg)[1:] == ["contact_point"]  # the only other payload link is massless
+    Y = pin.Inertia(float(inertial.find("mass").get("value")), com, Ic)
+    for _ in range(20):
+        q, v, a = random_q(model, rng), rng.normal(0, 1, model.nv), rng.normal(0, 1, model.nv)
+        tau_w = pin.rnea(model, d_w, q, v, a)
+        tau_a = pin.rnea(arm_model, d_a, q, v, a)
+        pin.forwardKinematics(model, d_w, q, v, a)
+        pin.updateFramePlacements(model, d_w)
+        v_S = pin.getFrameVelocity(model, d_w, sid, pin.LOCAL)
+        a_S = pin.getFrameAcceleration(model, d_w, sid, pin.LOCAL)
+        g_S = pin.Motion(d_w.oMf[sid].rotation.T @ -model.gravity.linear, np.zeros(3))
+        W_local = Y * (a_S + g_S) + v_S.cross(Y * v_S)  # Newton-Euler of the payload, S axes
+        J_S = pin.computeFrameJacobian(model, d_w, q, sid, pin.LOCAL)
+        assert rel_err(tau_w, tau_a + J_S.T @ W_local.vector) < 1e-12

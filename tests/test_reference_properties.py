@@ -45,9 +45,15 @@ def report(name, value):
 
 
 # ------------------------------------------------------------------------------------------------ plant
-def plant_qdd(ref, q, qd, tau, w_S):
-    """q'' of the plant by pin.aba, the environment applying -w_S (base axes, at S) on the hand; + G if robot-side."""
-    m, d = ref.model, ref.model.createData()
+def plant_qdd(ref, q, qd, tau, w_S, arm=True):
+    """q'' of the plant by pin.aba, the environment applying -w_S (base axes, at S) at S; + G if robot-side.
+
+    arm=True: the arm up to S, everything past the sensor being environment (HIC's definition; w_S is
+    then what the F/T sensor measures: contact plus the payload's own wrench, see
+    test_primitives.test_arm_model_is_the_whole_robot_minus_the_sensed_payload). arm=False: the whole
+    robot (the approach law, which has no F/T feedback)."""
+    m = ref.arm_model if arm else ref.model
+    d = m.createData()
     pin.forwardKinematics(m, d, q)
     pin.updateFramePlacements(m, d)
     b_p_S = d.oMf[ref.id_S].translation
@@ -56,17 +62,25 @@ def plant_qdd(ref, q, qd, tau, w_S):
     jid = m.frames[ref.id_S].parentJoint
     fext = [pin.Force.Zero() for _ in range(m.njoints)]
     fext[jid] = d.oMi[jid].actInv(F_world)  # aba wants it in the joint's local frame
-    tau_plant = tau if ref.gravity_in_law else tau + pin.computeGeneralizedGravity(m, d, q)
+    # G of the whole robot is compensated (by the robot, or by the law). On the arm plant the hand's
+    # weight reaches the arm through the sensor, and w_S (compensated with theta) no longer holds it:
+    # the hand's share G_whole - G_arm is the part the arm plant's own gravity does not see.
+    G_whole = pin.computeGeneralizedGravity(ref.model, ref.model.createData(), q)
+    tau_plant = tau if ref.gravity_in_law else tau + G_whole
+    if arm:
+        tau_plant = tau_plant - (G_whole - pin.computeGeneralizedGravity(m, d, q))
     return np.array(pin.aba(m, d, q, qd, tau_plant, fext))
 
 
 def plant_qdd_numeric(ref, q, qd, tau, w_S):
-    """The same plant written as q'' = B^-1 (tau_plant - nle - J_S^T w_S), pieces straight from Pinocchio."""
-    m, d = ref.model, ref.model.createData()
+    """The same arm plant written as q'' = B^-1 (tau_plant - nle - J_S^T w_S), pieces straight from Pinocchio."""
+    m, d = ref.arm_model, ref.arm_model.createData()
     B = pin.crba(m, d, q)
     B = np.triu(B) + np.triu(B, 1).T
     J_S = pin.computeFrameJacobian(m, d, q, ref.id_S, LWA)
-    tau_plant = tau if ref.gravity_in_law else tau + pin.computeGeneralizedGravity(m, d, q)
+    G_arm = pin.computeGeneralizedGravity(m, d, q)
+    G_whole = pin.computeGeneralizedGravity(ref.model, ref.model.createData(), q)
+    tau_plant = tau - G_whole + G_arm if ref.gravity_in_law else tau + G_arm
     return np.linalg.solve(B, tau_plant - pin.nonLinearEffects(m, d, q, qd) - J_S.T @ w_S)
 
 
@@ -97,7 +111,7 @@ def random_q(ref, rng):
         J_S = pin.computeFrameJacobian(m, d, q, ref.id_S, LWA)
         pin.framesForwardKinematics(m, d, q)
         R5 = d.oMf[ref.id_L5].rotation
-        B = pin.crba(m, d, q)
+        B = pin.crba(ref.arm_model, ref.arm_model.createData(), q)  # the law's B: the arm up to S
         B = np.triu(B) + np.triu(B, 1).T
         Lambda_S_inv = J_S @ np.linalg.solve(B, J_S.T)
         if np.cos(x[4]) > 0.2 and np.hypot(R5[0, 0], R5[1, 0]) > 0.2 and np.linalg.cond(Lambda_S_inv) < 1e6:
@@ -129,6 +143,14 @@ def random_inputs(ref, rng, q=None):
     )
 
 
+def rel_xdd(xdd, out, qdd):
+    """|x'' - a_cmd| relative to the size of what was summed: the null-space task can drive the light
+    wrist (no hand: it is environment) to |q''| ~ 1e3 rad/s^2 that J_A annihilates, and x'' = J_A q'' +
+    Jdot_A q' then carries eps |J_A| |q''| of rounding whatever the law."""
+    scale = max(1.0, np.linalg.norm(out["a_cmd"]), np.linalg.norm(out["J_A"], 2) * np.linalg.norm(qdd))
+    return float(np.linalg.norm(xdd - out["a_cmd"]) / scale)
+
+
 def rel(a, b):
     return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(1.0, np.linalg.norm(b)))
 
@@ -154,7 +176,7 @@ def test_hic_torque_gives_commanded_acceleration(ref_g):
         inp = random_inputs(ref_g, rng)
         out = ref_g.hic_tau(**inp)
         qdd = plant_qdd(ref_g, inp["q"], inp["qd"], out["tau"], inp["w_S"])
-        err = max(err, rel(measured_xdd(ref_g, inp["q"], inp["qd"], qdd), out["a_cmd"]))
+        err = max(err, rel_xdd(measured_xdd(ref_g, inp["q"], inp["qd"], qdd), out, qdd))
     report(f"x'' = a_cmd (gravity_in_law={ref_g.gravity_in_law})", err)
     assert err < 1e-9
 
@@ -166,7 +188,7 @@ def test_hic_on_both_ws_poses(ref):
         inp = random_inputs(ref, rng)
         out = ref.hic_tau(**inp)
         qdd = plant_qdd(ref, inp["q"], inp["qd"], out["tau"], inp["w_S"])
-        err = max(err, rel(measured_xdd(ref, inp["q"], inp["qd"], qdd), out["a_cmd"]))
+        err = max(err, rel_xdd(measured_xdd(ref, inp["q"], inp["qd"], qdd), out, qdd))
     report("x'' = a_cmd (config and tilted ws)", err)
     assert err < 1e-9
 
@@ -297,7 +319,7 @@ def test_approach_law_gives_joint_acceleration(ref_g):
         q_d, qd_d, qdd_d = q + rng.normal(0, 0.1, n), rng.normal(0, 0.5, n), rng.normal(0, 1, n)
         K_p, K_d = rng.uniform(10, 400, n), rng.uniform(5, 40, n)
         tau = ref_g.approach_tau(q, qd, q_d, qd_d, qdd_d, K_p, K_d)
-        qdd = plant_qdd(ref_g, q, qd, tau, np.zeros(6))
+        qdd = plant_qdd(ref_g, q, qd, tau, np.zeros(6), arm=False)
         err = max(err, rel(qdd, qdd_d + K_d * (qd_d - qd) + K_p * (q_d - q)))
     report(f"approach q'' (gravity_in_law={ref_g.gravity_in_law})", err)
     assert err < 1e-9

@@ -62,7 +62,7 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->approach_K_d[4] = 30.0;
   p->approach_K_d[5] = 30.0;
   p->approach_K_d[6] = 30.0;
-  p->ft_cutoff_hz = 30.0;
+  p->ft_cutoff_hz = 0.0;
   p->tau_rate_max = 1000.0;
   p->cos_min = 0.05;
   p->pivot_min = 1e-06;
@@ -128,16 +128,16 @@ static uint32_t check_params(const lwr4plus_params *p) {
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 211)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 211)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 211)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 211)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   return 0;
 }

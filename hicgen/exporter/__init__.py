@@ -1,4 +1,11 @@
-"""Driver of the C++ exporter: Pinocchio<casadi::SX> primitives as serialized casadi Functions."""
+"""Driver of the C++ exporter: Pinocchio<casadi::SX> primitives as serialized casadi Functions.
+
+Hybrid impedance control counts everything past the wrist F/T sensor as environment (seed, "HIC -
+Type of impedances"): M_arm, Minv_arm and C_qdot_arm are also exported for the arm up to the sensor
+frame S (`hicgen.model.arm_urdf`: the payload's inertias removed), so the HIC law does not count
+the hand's inertia twice, once in M and once in the measured wrench. M, Minv, C_qdot, g are the
+whole robot's (the approach law has no F/T feedback; g is what the robot compensates or the law
+adds). Frame kinematics are the same in both."""
 
 from __future__ import annotations
 
@@ -8,15 +15,19 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+import casadi as ca
+
 from hicgen.config import ConfigError, RobotConfig
-from hicgen.model import load_model
+from hicgen.model import arm_urdf, load_model
+
+ARM_PRIMITIVES = ("M", "Minv", "C_qdot")  # also exported for the arm up to S, as <name>_arm
 
 SOURCE = Path(__file__).with_name("export.cpp")
 
 
 def primitive_names(cfg: RobotConfig) -> list[str]:
     """Names of the exported casadi Functions (file stem = function name)."""
-    names = ["M", "Minv", "C_qdot", "g"]
+    names = ["M", "Minv", "C_qdot", "g", *(f"{n}_arm" for n in ARM_PRIMITIVES)]
     for frame in cfg.frames.exported():
         names += [f"pose_{frame}", f"J_{frame}", f"Jdot_qdot_{frame}"]
     return names
@@ -31,13 +42,16 @@ def export_primitives(cfg: RobotConfig, outdir: Path, exporter: Path) -> list[Pa
     outdir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".primitives-", dir=outdir.parent))
     try:
-        proc = subprocess.run(
-            [str(exporter), str(cfg.urdf), str(tmp), *cfg.frames.exported()],
-            capture_output=True, text=True,
-        )
-        if proc.returncode != 0:
-            raise ConfigError(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else
-                              f"{exporter} failed with exit code {proc.returncode}")
+        (tmp / "arm").mkdir()
+        arm = tmp / "arm" / cfg.urdf.name
+        arm.write_text(arm_urdf(cfg))
+        _run(exporter, cfg.urdf, tmp, cfg)
+        _run(exporter, arm, tmp / "arm", cfg)
+        for name in ARM_PRIMITIVES:
+            f = ca.Function.load(str(tmp / "arm" / f"{name}.casadi"))
+            renamed = ca.Function(f"{name}_arm", f.sx_in(), f.call(f.sx_in()), f.name_in(), f.name_out())
+            renamed.save(str(tmp / f"{name}_arm.casadi"))
+        shutil.rmtree(tmp / "arm")
         missing = [n for n in primitive_names(cfg) if not (tmp / f"{n}.casadi").is_file()]
         if missing:
             raise RuntimeError(f"{exporter}: did not write {missing}")
@@ -48,3 +62,11 @@ def export_primitives(cfg: RobotConfig, outdir: Path, exporter: Path) -> list[Pa
         if tmp.exists():
             shutil.rmtree(tmp)
     return [outdir / f"{n}.casadi" for n in primitive_names(cfg)]
+
+
+def _run(exporter: Path, urdf: Path, outdir: Path, cfg: RobotConfig) -> None:
+    proc = subprocess.run([str(exporter), str(urdf), str(outdir), *cfg.frames.exported()],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise ConfigError(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else
+                          f"{exporter} failed with exit code {proc.returncode}")

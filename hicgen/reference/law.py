@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from hicgen.config import RobotConfig
-from hicgen.model import b_R_ws, load_model
+from hicgen.model import b_R_ws, load_arm_model, load_model
 from hicgen.reference.euler import T, T_dot, T_inv, c_bar, wrap, zyx_from_R
 from hicgen.reference.ft_sensor import H_of_g, skew
 from hicgen.reference.ldlt import ldlt_unpivoted
@@ -50,6 +50,10 @@ class ReferenceLaw:
         self.cfg = cfg
         self.model = load_model(cfg)
         self.data = self.model.createData()
+        # B and C of the arm up to S: the payload past the sensor is environment (HIC), its inertia
+        # reaches the arm through the measured wrench; G of the whole robot (docs/law.md).
+        self.arm_model = load_arm_model(cfg)
+        self.arm_data = self.arm_model.createData()
         self.n = self.model.nv
         self.gravity_in_law = (not cfg.gravity_compensated_by_robot) if gravity_in_law is None else bool(gravity_in_law)
         self.b_R_ws = np.array(b_R_ws(cfg))
@@ -63,13 +67,15 @@ class ReferenceLaw:
         self.id_L5 = self.model.getFrameId(fr.null_space_attitude)
 
     # ---------------------------------------------------------------- numeric Pinocchio pieces
-    def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """B(q) (crba, symmetrized), C(q, qd) qd = nle - G, G(q) (seed: B q'' + C q' + G = tau - J_S^T w_S)."""
-        m, d = self.model, self.data
+    def dynamics(self, q, qd, arm: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """B(q) (crba, symmetrized) and C(q, qd) qd = nle - G of the arm up to S (arm=True, the HIC law:
+        the payload past S is environment, seed "HIC - Type of impedances") or of the whole robot
+        (the approach law); G(q) always of the whole robot."""
+        m, d = (self.arm_model, self.arm_data) if arm else (self.model, self.data)
         B = pin.crba(m, d, q).copy()
         B = np.triu(B) + np.triu(B, 1).T
-        G = pin.computeGeneralizedGravity(m, d, q).copy()
-        C_qd = pin.nonLinearEffects(m, d, q, qd).copy() - G
+        C_qd = pin.nonLinearEffects(m, d, q, qd).copy() - pin.computeGeneralizedGravity(m, d, q)
+        G = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
         return B, C_qd, G
 
     def _kinematics(self, q, qd=None) -> dict:
@@ -222,7 +228,7 @@ class ReferenceLaw:
         q, qd = _vec(q, n, "q"), _vec(qd, n, "qd")
         q_d, qd_d, qdd_d = _vec(q_d, n, "q_d"), _vec(qd_d, n, "qd_d"), _vec(qdd_d, n, "qdd_d")
         K_p, K_d = _vec(K_p, n, "K_p"), _vec(K_d, n, "K_d")
-        B, C_qd, G = self.dynamics(q, qd)
+        B, C_qd, G = self.dynamics(q, qd, arm=False)  # no F/T feedback here: the whole robot's dynamics
         a_p2p = qdd_d + K_d * (qd_d - qd) + K_p * (q_d - q)
         tau = C_qd + B @ a_p2p
         return tau + G if self.gravity_in_law else tau

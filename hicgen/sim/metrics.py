@@ -51,8 +51,7 @@ def task_metrics(sim, task_params, results: dict) -> tuple[dict, dict]:
         return metrics, gates
 
     F_des = abs(tp.F_des)
-    s_ramp = 1.0 / sim.runtime.params["s_rate"][0]
-    steady = _window(a, phases, "press", "unload", s_ramp + tp.press_time + 0.3)
+    steady = _window(a, phases, "press", "unload")
     err = np.abs(a["F_contact"][steady] - np.abs(a["F_des"][steady, 2])) / F_des
     gates["force_error_median_pct"] = gate(100 * np.median(err), 2.0)
     gates["force_error_max_pct"] = gate(100 * np.max(err), 5.0)

@@ -38,9 +38,10 @@ class TaskParams:
     drag_margin: float = 0.005       # extra drag distance for slip under the pad (m)
     hover: float = 0.03              # approach target above the object top (m)
     approach_time: float = 3.0
-    touch_depth: float = 0.003       # position-mode target below the object top when touching (m)
-    touch_time: float = 1.5
-    press_time: float = 1.0          # cubic force ramp
+    descend_time: float = 1.0        # position-controlled descent from the hover pose (s)
+    touch_clearance: float = 0.004   # height above the object top where z switches to force control (m)
+    press_time: float = 1.0          # cubic force ramp, after the selection ramp (s)
+    settle_time: float = 0.5         # after the expected contact time, before the press hold (s)
     hold_time: float = 1.0
     lift: float = 0.05
     calibration_poses: int = 8
@@ -171,31 +172,35 @@ class Task:
         pos = np.zeros(3)
         self._hic(0.3, lambda t: dict(x_des=x_hold, F_des=np.zeros(3), s=pos, **still), "hic hold")
 
-        # touch: position-controlled descent to just below the object top; the -F term bounds the force.
-        z0, z1 = x_hold[2], self.z_top - tp.touch_depth
+        # descend: position control down to a small clearance above the object top.
+        z0, z1 = x_hold[2], self.z_top + tp.touch_clearance
 
-        def touch(t):
-            sc, sd, sdd = smooth5(t / tp.touch_time)
-            x = x_hold.copy()
+        def descend(t):
+            sc, sd, sdd = smooth5(t / tp.descend_time)
+            x, xd, xdd = x_hold.copy(), np.zeros(6), np.zeros(6)
             x[2] = z0 + (z1 - z0) * sc
-            xd, xdd = np.zeros(6), np.zeros(6)
-            xd[2], xdd[2] = (z1 - z0) * sd / tp.touch_time, (z1 - z0) * sdd / tp.touch_time**2
+            xd[2], xdd[2] = (z1 - z0) * sd / tp.descend_time, (z1 - z0) * sdd / tp.descend_time**2
             return dict(x_des=x, xd_des=xd, xdd_des=xdd, F_des=np.zeros(3), s=pos)
 
-        self._hic(tp.touch_time + 0.3, touch, "touch")
+        self._hic(tp.descend_time + 0.2, descend, "descend")
 
-        # switch z to force control at the force it has now (no torque jump), then ramp to F_des (cubic).
-        F_start = float(rt.diagnostics()["ws_F"][2])
-        x_touch = touch(tp.touch_time)["x_des"]
+        # touch (the seed's contact phase): z switches to direct force control (s ramps, so the torque
+        # does not jump) and F_des rises with a cubic smooth step; the hand closes the clearance at
+        # K_f |F_des| / B_f and meets the object under force control, never under a stiff position loop.
+        x_touch = descend(tp.descend_time)["x_des"]
         F_end = -tp.F_des
         force = np.r_[0.0, 0.0, 1.0]
         s_ramp = 1.0 / rt.params["s_rate"][0]
+        v_close = rt.params["K_f"][2] * tp.F_des / rt.params["B_f"][2]
+        t_touch = s_ramp + tp.press_time + tp.touch_clearance / v_close + tp.settle_time
 
-        def press(t):
-            F = F_start + (F_end - F_start) * smooth3((t - s_ramp) / tp.press_time)
+        def touch(t):
+            F = F_end * smooth3(t / (s_ramp + tp.press_time))
             return dict(x_des=x_touch, F_des=np.r_[0.0, 0.0, F], s=force, **still)
 
-        self._hic(s_ramp + tp.press_time + tp.hold_time, press, "press")
+        self._hic(t_touch, touch, "touch")
+        self._hic(tp.hold_time, lambda t: dict(x_des=x_touch, F_des=np.r_[0.0, 0.0, F_end], s=force, **still),
+                  "press")
 
         # drag along +x_ws until the object's far edge is past the table edge by `overhang`.
         obj0 = self.sim.object_pose_ws()

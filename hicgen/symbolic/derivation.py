@@ -55,9 +55,9 @@ class Derivation:
     def _function(self, name, inputs, outputs):
         return _function(self.prefix + name, inputs, outputs, self.cse)
 
-    def _h(self, q, qd):
-        """C(q, qd) qd [+ G(q)]."""
-        h = self.prims.C_qdot(q, qd)
+    def _h(self, q, qd, arm: bool = False):
+        """C(q, qd) qd [+ G(q)]; C of the arm up to S for the HIC law (the payload is sensed), G whole."""
+        h = self.prims.C_qdot_arm(q, qd) if arm else self.prims.C_qdot(q, qd)
         return h + self.prims.g(q) if self.gravity_in_law else h
 
     def hic_graph(self):
@@ -70,8 +70,8 @@ class Derivation:
                           i["K"], i["D"], i["c"], i["K_f"], i["B_f"])
         b_p_E, _ = self.prims.pose(frames.end_effector, q)
         gamma_0, cos_theta_L5 = null_space.gamma_0(self.prims, frames, q, qd, b_p_E, i["null_gains"], i["cos_min"])
-        B_factor = hic_law.joint_space_factor(self.prims.M(q))
-        tau, pivot_min = hic_law.inner_loop_tau(self._h(q, qd), self.prims.J(frames.sensor, q), B_factor, i["w_S"],
+        B_factor = hic_law.joint_space_factor(self.prims.M_arm(q))
+        tau, pivot_min = hic_law.inner_loop_tau(self._h(q, qd, arm=True), self.prims.J(frames.sensor, q), B_factor, i["w_S"],
                                                 op, a, gamma_0, i["mu"])
         out = dict(tau=tau, x=op.x, xd=op.xd, a_cmd=a, ws_F=ws_F, pivot_min=pivot_min, cos_theta=op.cos_theta,
                    cos_theta_L5=cos_theta_L5)

@@ -34,6 +34,13 @@ class Primitives:
     def C_qdot(self, q, v):
         return self._load("C_qdot")(q, v)
 
+    def M_arm(self, q):
+        """Inertia of the arm up to the sensor frame S (the payload past S is environment)."""
+        return self._load("M_arm")(q)
+
+    def C_qdot_arm(self, q, v):
+        return self._load("C_qdot_arm")(q, v)
+
     def g(self, q):
         return self._load("g")(q)
 
