@@ -1,7 +1,7 @@
 /* bench/harness.c -- one timing loop for every C/C++ candidate of `make bench`.
  *
  * usage: harness STATES OUT.json BATCHES CALLS PREFIX GEN_O2.so GEN_NATIVE.so PINB.so URDF S E L4 L5
- *                [PROFILE_CANDIDATE PROFILE_CALLS]
+ *                [PROFILE_CANDIDATE PROFILE_CALLS]      (GEN_NATIVE.so may be "-")
  *
  * STATES (written by bench/run.py, float64): a header, K random law states (hic_tau and approach_tau
  * inputs in the generated functions' order) and K_rt samples of a smooth 1 kHz joint path for the
@@ -14,7 +14,8 @@
  * 2. Time: BATCHES rounds; in each round every candidate runs one batch of CALLS calls on the
  *    rotating states, timed with clock_gettime(CLOCK_MONOTONIC); the candidate order rotates from
  *    round to round, so the candidates interleave (A B C D, B C D A, ...) and slow drift of the
- *    shared machine cancels in the ratios. Per-call ns of each batch -> median, min, max, mean.
+ *    shared machine cancels in the ratios. Writes the per-call ns of every batch (run.py takes
+ *    median, min, max) and the deviations.
  * With PROFILE_CANDIDATE, runs that candidate for PROFILE_CALLS calls and exits (for callgrind).
  */
 #define _GNU_SOURCE
@@ -29,14 +30,14 @@
 #define N_HIC_IN 16
 #define N_HIC_OUT 8
 #define N_APP_IN 7
-#define HDR 19
+#define HDR (19 + N_HIC_IN) /* magic, n, K, hic_len, app_len, K_rt, gravity, b_p_ws, b_R_ws, hic input sizes */
 #define MAXC 16
 
-static const int hic_in_sz[N_HIC_IN] = {NJ, NJ, 6, 6, 6, 6, 3, 3, 6, 6, 3, 3, 3, 4, 1, 1};
+static int hic_in_sz[N_HIC_IN]; /* from the states header (the generated function's input sizes) */
 static const int hic_out_sz[N_HIC_OUT] = {NJ, 6, 6, 6, 3, 1, 1, 1};
 static const char *hic_out_name[N_HIC_OUT] = {"tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta",
                                               "cos_theta_L5"};
-#define HIC_IN_LEN (2 * NJ + 6 * 6 + 3 * 5 + 4 + 2)
+static int HIC_IN_LEN;
 #define HIC_OUT_LEN (NJ + 6 * 3 + 3 + 3)
 #define APP_IN_LEN (7 * NJ)
 #define RT_LEN (NJ + 6 + 24)
@@ -70,6 +71,7 @@ typedef struct {
   unsigned status_or;
   int cursor;                     /* position on the runtime path */
   double dev_max[N_HIC_OUT];
+  double *tau_dev;                /* per state: ||tau - tau_ref|| / ||tau_ref|| */
 } cand;
 
 static int K, K_RT;
@@ -134,11 +136,6 @@ static void run(cand *c, long start, long n) {
   }
 }
 
-static int cmp_double(const void *a, const void *b) {
-  const double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
 static double norm_diff(const double *a, const double *b, int n, double *nb) {
   double d = 0, s = 0;
   int i;
@@ -157,6 +154,7 @@ static void deviations(cand *c, const cand *ref) {
     for (o = 0, off = 0; o < nout; off += hic_out_sz[o++]) {
       double nb, d = norm_diff(a + off, b + off, c->hic ? hic_out_sz[o] : NJ, &nb);
       double rel = d / (nb > 1e-300 ? nb : 1.0);
+      if (o == 0) c->tau_dev[i] = rel;
       if (!(rel <= c->dev_max[o])) c->dev_max[o] = rel; /* NaN propagates */
     }
   }
@@ -190,8 +188,10 @@ int main(int argc, char **argv) {
   states = malloc((size_t)total * sizeof(double));
   nread = (long)fread(states, sizeof(double), (size_t)total, f);
   fclose(f);
+  if (nread == total && total >= HDR)
+    for (i = 0, HIC_IN_LEN = 0; i < N_HIC_IN; ++i) HIC_IN_LEN += hic_in_sz[i] = (int)states[19 + i];
   if (nread != total || total < HDR || (int)states[1] != NJ || (int)states[3] != HIC_IN_LEN ||
-      (int)states[4] != APP_IN_LEN) {
+      (int)states[4] != APP_IN_LEN || hic_in_sz[0] != NJ || hic_in_sz[1] != NJ) {
     fprintf(stderr, "harness: %s: bad states file (need n = %d)\n", argv[1], NJ);
     return 2;
   }
@@ -214,14 +214,14 @@ int main(int argc, char **argv) {
 
   /* ---- candidates */
   lib[0] = must_dlopen(argv[6]);
-  lib[1] = must_dlopen(argv[7]);
+  lib[1] = strcmp(argv[7], "-") ? must_dlopen(argv[7]) : NULL; /* "-": no native build (valgrind: no AVX-512) */
   pin = must_dlopen(argv[8]);
   pctx = ((pinb_create_fn)sym(pin, "", "pinb_create"))(argv[9], argv[10], argv[11], argv[12], argv[13],
                                                        states + 7, states + 10, (int)states[6]);
   if (!pctx) return 2;
   snprintf(pfx, sizeof pfx, "%s_", prefix);
   memset(C, 0, sizeof C);
-  for (k = 0; k < 2; ++k) {
+  for (k = 0; k < (lib[1] ? 2 : 1); ++k) {
     const char *opt = k == 0 ? "O2" : "native";
     char *names = malloc(256);
     snprintf(names, 64, "gen_%s", opt);
@@ -257,6 +257,7 @@ int main(int argc, char **argv) {
   for (k = 0; k < nc; ++k) {
     C[k].out = calloc((size_t)K * (size_t)(C[k].hic ? HIC_OUT_LEN : NJ), sizeof(double));
     C[k].ns = calloc((size_t)B, sizeof(double));
+    C[k].tau_dev = calloc((size_t)K, sizeof(double));
   }
 
   if (argc == 16) { /* profile one candidate (callgrind) */
@@ -294,23 +295,20 @@ int main(int argc, char **argv) {
              "  \"candidates\": [\n", K, K_RT, B, N);
   for (k = 0; k < nc; ++k) {
     cand *c = &C[k];
-    double *s = malloc(sizeof(double) * (size_t)B), mean = 0;
     int o;
-    memcpy(s, c->ns, sizeof(double) * (size_t)B);
-    qsort(s, (size_t)B, sizeof(double), cmp_double);
-    for (b = 0; b < B; ++b) mean += s[b] / (double)B;
-    fprintf(f, "    {\"name\": \"%s\", \"group\": \"%s\", \"median_ns\": %.3f, \"min_ns\": %.3f, \"max_ns\": %.3f, "
-               "\"mean_ns\": %.3f, \"p10_ns\": %.3f, \"p90_ns\": %.3f", c->name, c->group,
-            B % 2 ? s[B / 2] : 0.5 * (s[B / 2 - 1] + s[B / 2]), s[0], s[B - 1], mean, s[B / 10], s[(9 * B) / 10]);
+    fprintf(f, "    {\"name\": \"%s\", \"group\": \"%s\"", c->name, c->group);
     if (c->kind == STEP_HIC || c->kind == STEP_APP) fprintf(f, ", \"status_or\": %u", c->status_or);
     if (*c->ref) {
       fprintf(f, ", \"checked_against\": \"%s\", \"max_rel_dev\": {", c->ref);
       for (o = 0; o < (c->hic ? N_HIC_OUT : 1); ++o)
         fprintf(f, "%s\"%s\": %.3e", o ? ", " : "", hic_out_name[o], c->dev_max[o]);
-      fprintf(f, "}");
+      fprintf(f, "}, \"tau_rel_dev_per_state\": [");
+      for (i = 0; i < K; ++i) fprintf(f, "%s%.3e", i ? ", " : "", c->tau_dev[i]);
+      fprintf(f, "]");
     }
-    fprintf(f, "}%s\n", k + 1 < nc ? "," : "");
-    free(s);
+    fprintf(f, ", \"ns_per_call\": [");
+    for (b = 0; b < B; ++b) fprintf(f, "%s%.3f", b ? ", " : "", c->ns[b]);
+    fprintf(f, "]}%s\n", k + 1 < nc ? "," : "");
   }
   fprintf(f, "  ]\n}\n");
   fclose(f);

@@ -100,7 +100,8 @@ V6 outer_loop(const double *const *arg, const V6 &x, const V6 &xd, const V3 &ws_
   return a;
 }
 
-// Null space: gamma_0 = J_im^T (diag(0,0,k_z,0,0,k_att) e_im - k_d J_im qd); returns cos(theta_L5).
+// Null space: gamma_0 = J_im^T (diag(0,0,k_z,0,0,k_att) e_im - k_d J_im qd), null_gains =
+// (k_z, k_att, k_d, z_offset, phi_L5_des); returns cos(theta_L5).
 double null_space(Ctx &c, const double *const *arg, const J6 &J_L4, const J6 &J_L5, const V3 &b_p_E, V7 &gamma_0) {
   const double *ng = arg[13];
   const auto &oL4 = c.data.oMf[c.L4], &oL5 = c.data.oMf[c.L5];
@@ -111,18 +112,18 @@ double null_space(Ctx &c, const double *const *arg, const J6 &J_L4, const J6 &J_
   J_im.bottomRows<3>() = Rates(Phi_L5, cos_L5, arg[15][0]).Tinv() * J_L5.bottomRows<3>();
   V6 w = -ng[2] * (J_im * Map7(arg[1]));
   w[2] += ng[0] * (b_p_E[2] + ng[3] - oL4.translation()[2]);
-  w[5] += ng[1] * wrap(0.0 - Phi_L5[2]);
+  w[5] += ng[1] * wrap(ng[4] - Phi_L5[2]);
   gamma_0 = J_im.transpose() * w;
   return cos_L5;
 }
 
 void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V6 &a, const V3 &ws_F,
            double pivot_min, double cos_theta, double cos_L5) {
-  Eigen::Map<V7>(res[0]) = tau;
-  Eigen::Map<V6>(res[1]) = x;
-  Eigen::Map<V6>(res[2]) = xd;
-  Eigen::Map<V6>(res[3]) = a;
-  Eigen::Map<V3>(res[4]) = ws_F;
+  Eigen::Map<V7>{res[0]} = tau;
+  Eigen::Map<V6>{res[1]} = x;
+  Eigen::Map<V6>{res[2]} = xd;
+  Eigen::Map<V6>{res[3]} = a;
+  Eigen::Map<V3>{res[4]} = ws_F;
   res[5][0] = pivot_min;
   res[6][0] = cos_theta;
   res[7][0] = cos_L5;
@@ -293,7 +294,7 @@ static V7 p2p_acceleration(const double *const *arg) {
 
 int pinb_approach_rnea(void *ctx, const double *const *arg, double *const *res) {
   Ctx &c = *static_cast<Ctx *>(ctx);
-  Eigen::Map<V7>(res[0]) = pinocchio::rnea(c.model_h, c.data, Map7(arg[0]), Map7(arg[1]), p2p_acceleration(arg));
+  Eigen::Map<V7>{res[0]} = pinocchio::rnea(c.model_h, c.data, Map7(arg[0]), Map7(arg[1]), p2p_acceleration(arg));
   return 0;
 }
 
@@ -303,7 +304,7 @@ int pinb_approach_crba(void *ctx, const double *const *arg, double *const *res) 
   pinocchio::crba(c.model, c.data, q, pinocchio::Convention::WORLD);
   const V7 h = pinocchio::rnea(c.model_h, c.data, q, qd, c.zero);
   const M7 B = c.data.M.selfadjointView<Eigen::Upper>();
-  Eigen::Map<V7>(res[0]) = h + B * p2p_acceleration(arg);
+  Eigen::Map<V7>{res[0]} = h + B * p2p_acceleration(arg);
   return 0;
 }
 

@@ -1,0 +1,89 @@
+"""Where the SX instructions of hic_tau go, block by block (for `make bench`).
+
+Rebuilds the hic_tau graph from hicgen.symbolic the way hicgen/symbolic/derivation.py does, but
+stops after each block: F_k = Function(inputs, outputs of blocks 1..k) with cse, and the block's
+cost is n_ops(F_k) - n_ops(F_{k-1}) (operations only: inputs, outputs and constants excluded), i.e.
+what the block adds once everything before it is shared. The sum is the operation count of the
+generated hic_tau (checked against the Derivation's own function).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import casadi as ca
+
+from hicgen.symbolic import hic_law, null_space, operational_space
+from hicgen.symbolic.derivation import HIC_INPUTS, Derivation, _symbols
+
+_OPS = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_") and isinstance(getattr(ca, k), int)}
+_NOT_OPS = {"input", "output", "const", "parameter"}
+
+
+def op_mix(f: ca.Function) -> Counter:
+    """{op name: count} of an SX Function's algorithm, without inputs, outputs and constants."""
+    c = Counter(_OPS.get(f.instruction_id(k), str(f.instruction_id(k))) for k in range(f.n_instructions()))
+    return Counter({k: v for k, v in c.items() if k not in _NOT_OPS})
+
+
+def hic_blocks(cfg, primitives_dir) -> dict:
+    d = Derivation(cfg, primitives_dir, cse=True)
+    p, fr = d.prims, cfg.frames
+    i = _symbols(HIC_INPUTS, d.n)
+    q, qd = i["q"], i["qd"]
+    ins = list(i.values())
+
+    blocks: list[tuple[str, list]] = []
+    b_p_E, b_R_E = p.pose(fr.end_effector, q)
+    b_p_S, _ = p.pose(fr.sensor, q)
+    b_p_L4, _ = p.pose(fr.null_space_position, q)
+    _, b_R_L5 = p.pose(fr.null_space_attitude, q)
+    blocks.append(("frame poses E, S, L4, L5 (forward kinematics)", [b_p_E, b_R_E, b_p_S, b_p_L4, b_R_L5]))
+    J_S = p.J(fr.sensor, q)
+    blocks.append(("Jacobians J_S, J_L4 (v rows), J_L5 (w rows)",
+                   [J_S, p.J(fr.null_space_position, q)[0:3, :], p.J(fr.null_space_attitude, q)[3:6, :]]))
+    blocks.append(("drift Jdot_E qd (classical acceleration)", [p.Jdot_qdot(fr.end_effector, q, qd)]))
+    h = d._h(q, qd)
+    blocks.append(("C(q, qd) qd (RNEA)" + (" + G" if d.gravity_in_law else ""), [h]))
+    B = p.M(q)
+    blocks.append(("B(q) (CRBA)", [B]))
+    op = operational_space.operational_state(p, fr, d.ws_R_b, d.b_p_ws, q, qd, i["cos_min"])
+    blocks.append(("operational state: Euler ZYX, T, x, xd, A^-1, Jdot_A qd", [op.x, op.xd, op.A_inv, op.Jdot_A_qdot]))
+    ws_F = d.ws_R_b @ i["w_S"][0:3]
+    a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
+                      i["c"], i["K_f"], i["B_f"])
+    blocks.append(("outer loop a_cmd (HIC)", [a, ws_F]))
+    gamma_0, cos_L5 = null_space.gamma_0(p, fr, q, qd, b_p_E, i["null_gains"], i["cos_min"])
+    blocks.append(("null space gamma_0", [gamma_0, cos_L5]))
+    L_B, d_B = hic_law.joint_space_factor(B)
+    blocks.append(("LDL^T of B (7x7)", [ca.vertcat(*[L_B[r][c] for r in range(d.n) for c in range(r)]), ca.vertcat(*d_B)]))
+    from hicgen.symbolic.linalg import ldl, ldl_solve, min_of
+
+    Binv_JT = ldl_solve(L_B, d_B, J_S.T)
+    blocks.append(("B^-1 J_S^T (7x7 solve, 6 columns)", [Binv_JT]))
+    Lsi = J_S @ Binv_JT + i["mu"] * ca.SX.eye(6)
+    blocks.append(("J_S B^-1 J_S^T + mu I (6x6, lower triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
+    L, dd = ldl(Lsi)
+    blocks.append(("LDL^T of Lambda_S^-1 (6x6) + pivot_min", [ca.vertcat(*[L[r][c] for r in range(6) for c in range(r)]),
+                                                             min_of(dd)]))
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Binv_JT.T @ gamma_0
+    wrench = ldl_solve(L, dd, rhs)
+    tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
+    blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))
+
+    rows, outs, prev, prev_mix = [], [], 0, Counter()
+    for name, exprs in blocks:
+        outs += exprs
+        f = ca.Function("f", ins, outs, {"cse": True})
+        mix = op_mix(f)
+        n = sum(mix.values())
+        delta = mix - prev_mix
+        rows.append(dict(block=name, sx_ops=n - prev, transcendental=sum(delta[k] for k in ("sin", "cos", "atan2", "sqrt")),
+                         divisions=delta["div"]))
+        prev, prev_mix = n, mix
+    full = op_mix(d.hic_tau())
+    rows.append(dict(block="(correction: intermediates exposed for this profile only)", sx_ops=sum(full.values()) - prev,
+                     transcendental=0, divisions=0))
+    return dict(blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
+                generated_hic_tau_op_mix=dict(full.most_common()),
+                note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded")
