@@ -9,7 +9,7 @@ PYTHON3    ?= python3
 PRIMS      := build/$(ROBOT)/primitives
 GEN        := generated/$(ROBOT)
 
-.PHONY: setup exporter primitives generate check-generated inspect test demo bench clean
+.PHONY: setup exporter primitives generate check-generated inspect test demo scenarios bench clean
 
 setup: $(VENV_STAMP)
 
@@ -51,6 +51,9 @@ GL := $(shell ldconfig -p 2>/dev/null | grep -q libOSMesa && echo osmesa || echo
 
 demo: $(VENV_STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --out out/demo
+
+scenarios: $(VENV_STAMP)
+	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --out out/scenarios
 
 bench: $(PRIMS)/.stamp
 	$(PY) bench/run.py --config $(CONFIG) --out out/bench

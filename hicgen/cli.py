@@ -48,6 +48,15 @@ def _demo(args) -> None:
     print_summary(summary)
 
 
+def _scenarios(args) -> None:
+    from hicgen.controller import load_controller
+    from hicgen.sim.seed_scenarios import run
+
+    cfg = load_robot_config(args.config)
+    run(cfg, load_controller(args.generated or f"generated/{cfg.name}"), Path(args.out))
+    print(f"wrote {args.out}/scenarios.json")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hicgen", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -77,6 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=5, help="number of sensor-noise seeds")
     p.add_argument("--no-render", action="store_true")
     p.set_defaults(func=_demo)
+
+    p = sub.add_parser("scenarios", help="the seed's force-control scenarios and gains, pad vs foam")
+    p.add_argument("--config", required=True)
+    p.add_argument("--generated", default=None)
+    p.add_argument("--out", default="out/scenarios")
+    p.set_defaults(func=_scenarios)
 
     args = parser.parse_args(argv)
     try:

@@ -72,3 +72,20 @@ def test_a_faulted_run_still_writes_its_log_and_gates(cfg, ctrl, tmp_path, monke
     assert not saved["gates"]["faults"]["pass"] and not saved["passed"]
     log = np.load(tmp_path / "log_seed0.npz")
     assert np.all(np.isfinite(log["tau"])) and log["latched"].max() > 0
+
+
+def test_seed_force_gains_need_the_ft_filter_with_a_sensed_payload(cfg, ctrl):
+    """The seed's K_f = 2 on its foam: the F/T reading also carries the 0.818 kg hand's inertial force,
+    so direct force control feeds back K_f m z'' one sample late; K_f m = 1.6 > 1 limit-cycles, and a
+    30 Hz first-order filter on the reading breaks that loop (seed_scenarios, `make scenarios`)."""
+    from hicgen.sim.seed_scenarios import QUICK
+    from hicgen.sim.twin import FOAM
+
+    results = {}
+    for cutoff in (0.0, 30.0):
+        loop = LoopParams(scene=FOAM, controller={"K_f": [2.0] * 3, "B_f": [25.0] * 3, "ft_cutoff_hz": [cutoff]})
+        _, metrics, gates, error = run_seed(cfg, ctrl, 0, QUICK, loop, calibrate=False)
+        assert error is None, error
+        results[cutoff] = gates
+    assert not results[0.0]["force_error_median_pct"]["pass"]
+    assert all(g["pass"] for g in results[30.0].values()), results[30.0]

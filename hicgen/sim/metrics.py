@@ -51,13 +51,16 @@ def task_metrics(sim, task_params, results: dict) -> tuple[dict, dict]:
         return metrics, gates
 
     F_des = abs(tp.F_des)
-    steady = _window(a, phases, "press", "unload")
+    # steady state: the press hold and the drag (force set-point steps, when a scenario has them, are
+    # judged by their step response, not by these gates)
+    steady = _window(a, phases, "press", "unload") & ~np.isin(a["phase"], ["step up", "step back"])
     err = np.abs(a["F_contact"][steady] - np.abs(a["F_des"][steady, 2])) / F_des
     gates["force_error_median_pct"] = gate(100 * np.median(err), 2.0)
     gates["force_error_max_pct"] = gate(100 * np.max(err), 5.0)
     contact = _window(a, phases, "press", "unload")
     F = a["F_contact"][contact]
-    gates["force_max_over_damage_limit"] = gate(F.max() / (tp.damage_factor * F_des), 1.0)
+    F_ref_max = np.max(np.abs(a["F_des"][contact, 2]))
+    gates["force_max_over_damage_limit"] = gate(F.max() / (tp.damage_factor * F_ref_max), 1.0)
     gates["force_min_N"] = gate(F.min(), 0.0, upper=False, strict=True)
 
     drag = _window(a, phases, "drag", "unload")

@@ -49,7 +49,8 @@ class TaskParams:
     calibration_move: float = 1.0
     calibration_settle: float = 0.4
     calibration_samples: int = 101   # readings averaged per pose (seed: 101)
-    transient: float = 1.0           # after force control starts: time excluded from the steady-state gates (s)
+    F_step: float | None = None      # optional force set-point step (N) after the press hold, and back
+    step_time: float = 1.5
 
 
 # Wrist offsets (a4, a5, a6) from the calibration centre pose: tilts of S in several directions.
@@ -68,9 +69,8 @@ class Task:
         self.model = load_model(cfg)
         self.rng = np.random.default_rng(10_000 + loop.seed)
         self.results: dict = {}
-        top = self.scene.object_size[2]
         self.obj_xy = np.asarray(self.scene.object_xy_ws, float)
-        self.z_top = top  # object top in ws
+        self.z_top = self.scene.object_size[2] + self.scene.foam_thickness  # contact surface, ws
 
     # --- helpers ---------------------------------------------------------------------------------
     def _x(self, q) -> np.ndarray:
@@ -201,6 +201,10 @@ class Task:
         self._hic(t_touch, touch, "touch")
         self._hic(tp.hold_time, lambda t: dict(x_des=x_touch, F_des=np.r_[0.0, 0.0, F_end], s=force, **still),
                   "press")
+        if tp.F_step is not None:  # the seed's force set-point scenario: a step up and back
+            for name, F in (("step up", -tp.F_step), ("step back", F_end)):
+                self._hic(tp.step_time, lambda t, F=F: dict(x_des=x_touch, F_des=np.r_[0.0, 0.0, F], s=force, **still),
+                          name)
 
         # drag along +x_ws until the object's far edge is past the table edge by `overhang`.
         obj0 = self.sim.object_pose_ws()

@@ -78,6 +78,8 @@ class SceneParams:
     # while sliding (the active contact set flickers at ~200 Hz and the normal force jumps 0..2x), which
     # no solver setting removed; a planar joint keeps the table rigid and the friction smooth.
     object_friction_load: float = 5.0  # normal load (N) of the hand at which the table friction is set
+    foam_thickness: float = 0.0  # > 0: a virtual foam layer on the object top (contact margin), as the
+    # seed's simulation had; pair it with a soft contact_solref (see FOAM below)
     pad_contact_radius: float = 0.004  # four spheres under the pad's corners touch: stable contact points
     # (box-box contacts flicker between 1 and 4 points while sliding, which makes the force jump)
     contact_solref: tuple[float, float] = (0.02, 1.0)  # (timeconst s, dampratio)
@@ -86,6 +88,11 @@ class SceneParams:
     friction_object_table: float = 0.3
     friction_hand_table: float = 1.0
     link_radius: float = 0.03  # visual capsules between joint origins
+
+
+# The seed's Gazebo setup: a soft foam layer (k_e ~ 5e2 N/m measured by measure_contact_stiffness),
+# on which its gains K_f = 2..3, B_f = 25..45 are well damped.
+FOAM = SceneParams(foam_thickness=0.02, contact_solref=(0.11, 1.0))
 
 
 def b_R_ws(cfg: RobotConfig) -> np.ndarray:
@@ -200,7 +207,7 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcom
     for g1, g2, mu in pairs:
         spec.add_pair(name=f"{g1}-{g2}", geomname1=g1, geomname2=g2, condim=3,
                       friction=[mu, mu, 0.0, 0.0, 0.0], solref=list(scene.contact_solref),
-                      solimp=list(scene.contact_solimp))
+                      solimp=list(scene.contact_solimp), margin=scene.foam_thickness if g2 == OBJECT_GEOM else 0.0)
 
     _body(spec, cfg.frames.sensor, "sensor").add_site(name=FT_SITE, size=[0.005, 0, 0], group=2)
     for name, kind in ((FT_FORCE_SENSOR, mujoco.mjtSensor.mjSENS_FORCE),
