@@ -44,8 +44,8 @@ def _demo(args) -> None:
     cfg = load_robot_config(args.config)
     ctrl = load_controller(args.generated or f"generated/{cfg.name}")
     seeds = tuple(range(args.seeds))
-    summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render)
-    print_summary(summary)
+    summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render, also_300hz=True)
+    print_summary(summary, Path(args.out))
 
 
 def _scenarios(args) -> None:

@@ -81,7 +81,7 @@ def task_metrics(sim, task_params, results: dict) -> tuple[dict, dict]:
     half = np.array(scene.object_size[:2]) / 2
     c_yaw, s_yaw = np.cos(obj_end[3]), np.sin(obj_end[3])
     far_edge = obj_end[0] + abs(c_yaw) * half[0] + abs(s_yaw) * half[1]
-    gates["overhang_m"] = gate(far_edge - twin.table_edge_x_ws(scene), tp.overhang - 1e-3, upper=False)
+    gates["overhang_m"] = gate(far_edge - twin.table_edge_x_ws(scene), tp.overhang, upper=False)
     gates["faults"] = gate(int(np.bitwise_or.reduce(a["latched"])), 0)
 
     R = twin.b_R_ws(sim.cfg)
