@@ -64,6 +64,7 @@ def write_plots(task, out: Path) -> list[str]:
     axs[1].legend(fontsize=8)
     for ax in axs:
         _phases(ax, phases)
+        ax.set_xlim(t0, t[-1])
     _label_phases(axs[0], [p for p in phases if p["t_start"] >= t[hic][0]] if hic.any() else [])
     fig.tight_layout()
     files.append(_save(fig, out / "pose_errors.png"))
