@@ -85,3 +85,30 @@ def test_casadi_backend_gives_the_same_law(model, ctrl):
     for _ in range(20):
         kw = random_hic_inputs(model, rng)
         assert rel_err(ctrl.law.hic_tau(**kw)["tau"], debug.law.hic_tau(**kw)["tau"]) < 1e-13
+
+
+def test_gravity_in_law_variant_equals_reference(cfg, model, primitives_dir, tmp_path):
+    """The config's switch: a robot that does not compensate gravity gets G(q) in the generated law."""
+    import shutil
+
+    from hicgen.codegen.generate import generate
+    from hicgen.config import load_robot_config
+
+    shutil.copy(cfg.urdf, tmp_path / cfg.urdf.name)
+    text = cfg.path.read_text().replace("gravity_compensated_by_robot = true", "gravity_compensated_by_robot = false")
+    (tmp_path / "robot.toml").write_text(text)
+    cfg_g = load_robot_config(tmp_path / "robot.toml")
+    generate(cfg_g, primitives_dir, tmp_path / "gen")
+    ctrl_g = load_controller(tmp_path / "gen", lib_dir=tmp_path / "lib")
+    assert ctrl_g.manifest["gravity_in_law"]
+    ref_g = ReferenceLaw(cfg_g, gravity_in_law=True)
+    rng = np.random.default_rng(6)
+    for _ in range(100):
+        kw = random_hic_inputs(model, rng)
+        if np.linalg.cond(np.linalg.inv(ref_g.hic_tau(**kw)["Lambda_S"])) > 1e7:
+            continue
+        assert rel_err(ctrl_g.law.hic_tau(**kw)["tau"], ref_g.hic_tau(**kw)["tau"]) < TOL
+        q, qd = kw["q"], kw["qd"]
+        zero = np.zeros(model.nv)
+        a_kw = dict(q=q, qd=qd, q_d=q, qd_d=zero, qdd_d=zero, K_p=zero, K_d=zero)
+        assert rel_err(ctrl_g.law.approach_tau(**a_kw)["tau"], ref_g.approach_tau(**a_kw)) < TOL
