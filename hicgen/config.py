@@ -65,6 +65,7 @@ class RobotConfig:
     torque_limits: tuple[float, ...]
     frames: Frames
     controller: dict[str, tuple[float, ...]]
+    q_home: tuple[float, ...]  # joint posture near which the task's IK solutions are chosen
 
     @property
     def n(self) -> int:
@@ -144,7 +145,14 @@ def load_robot_config(path: str | Path) -> RobotConfig:
             b_rpy_ws=_vector(ws, "rpy", 3, "frames.ws.", path),
         ),
         controller=controller,
+        q_home=_q_home(robot, len(torque_limits), path),
     )
+
+
+def _q_home(robot: dict, n: int, path: Path) -> tuple[float, ...]:
+    if "q_home" not in robot:
+        return (0.0,) * n
+    return _vector(robot, "q_home", n, "robot.", path)
 
 
 def _controller(table: dict, n: int, path: Path) -> dict[str, tuple[float, ...]]:

@@ -222,6 +222,6 @@ class Controller:
         return [name for name, bit in sorted(self.status_bits.items(), key=lambda kv: kv[1]) if status & (1 << bit)]
 
 
-def load_controller(gen_dir="generated/lwr4plus", backend: str = "c", **kwargs) -> Controller:
+def load_controller(gen_dir, backend: str = "c", **kwargs) -> Controller:
     """The generated controller in gen_dir, through its compiled library (backend 'c') or casadi."""
     return Controller(Path(gen_dir), backend, **kwargs)

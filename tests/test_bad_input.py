@@ -79,6 +79,7 @@ def test_config_errors_name_file_and_field(tmp_path, edit, field):
 def drop_last_joint(text):
     """A config self-consistent for 6 joints (torque limits and approach gains), for a 7-joint URDF."""
     text = text.replace("38.0, 38.0]", "38.0]")
+    text = text.replace("-0.74, 0.0]", "-0.74]")  # q_home
     return text.replace("700.0, 700.0]", "700.0]").replace("30.0, 30.0]", "30.0]")
 
 

@@ -53,7 +53,7 @@ class TaskParams:
     step_time: float = 1.5
 
 
-# Wrist offsets (a4, a5, a6) from the calibration centre pose: tilts of S in several directions.
+# Offsets of the last three (wrist) joints from the calibration centre pose: tilts of S in several directions.
 _CAL_OFFSETS = [(0, 0, 0), (0, 0.6, 0), (0, -0.6, 0), (0.8, 0.5, 1.2), (-0.8, 0.5, -1.2), (1.2, -0.5, 0.6),
                 (-1.2, -0.5, 2.0), (0, 0.9, -1.5), (0.5, -0.9, -0.8), (-0.4, 0.3, 2.6)]
 
@@ -112,7 +112,7 @@ class Task:
         poses = []
         for d4, d5, d6 in _CAL_OFFSETS[: tp.calibration_poses]:
             q = q_c.copy()
-            q[4:7] += (d4, d5, d6)
+            q[-3:] += (d4, d5, d6)  # the wrist: the last three joints
             q = np.clip(q, self.model.lowerPositionLimit + 0.05, self.model.upperPositionLimit - 0.05)
             pin.framesForwardKinematics(self.model, data, q)
             if min(data.oMf[self.model.getFrameId(f)].translation[2] for f in
@@ -248,7 +248,7 @@ class Task:
     def run(self, calibrate: bool = True) -> dict:
         """All phases; an exception ends the run but the log so far is kept in self.sim."""
         q_home = solve_ik(self.cfg, np.r_[self.obj_xy, self.tp.calibration_height], np.eye(3),
-                          np.array([0.0, -0.8, 0.0, 1.6, 0.0, -0.74, 0.0])[: self.model.nv], self.rng)
+                          np.array(self.cfg.q_home), self.rng)
         self.sim.set_q(q_home)
         if calibrate:
             self.calibrate()

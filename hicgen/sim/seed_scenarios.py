@@ -60,7 +60,7 @@ def run(cfg: RobotConfig, ctrl: Controller, out: Path | None = None, seed: int =
         t, metrics, gates, error = run_seed(cfg, ctrl, seed, task, loop, calibrate=False)
         w_n = float(np.sqrt(K_f * k_e[scene_name]))
         row = dict(scenario=name, environment=scene_name, k_e=k_e[scene_name], K_f=K_f, B_f=B_f, w_n=w_n,
-                   ft_cutoff_hz=cutoff, payload_loop_gain=K_f * 0.818,
+                   ft_cutoff_hz=cutoff, payload_loop_gain=K_f * t.payload_truth()[0],
                    zeta=B_f / (2 * w_n), gates_failed=[g for g, v in gates.items() if not v["pass"]],
                    force=metrics.get("force"), error=error)
         a = t.sim.arrays()
