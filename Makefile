@@ -55,8 +55,10 @@ demo: $(VENV_STAMP)
 scenarios: $(VENV_STAMP)
 	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --out out/scenarios
 
+BENCH_FLAGS ?=
+
 bench: $(PRIMS)/.stamp
-	$(PY) bench/run.py --config $(CONFIG) --out out/bench
+	$(PY) bench/run.py --config $(CONFIG) --out out/bench $(BENCH_FLAGS)
 
 clean:
 	rm -rf build out .pytest_cache

@@ -44,7 +44,7 @@ static int HIC_IN_LEN;
 
 typedef int (*casadi_fn)(const double **, double **, long long *, double *, int);
 typedef int (*pinb_fn)(void *, const double *const *, double *const *);
-typedef void *(*pinb_create_fn)(const char *, const char *, const char *, const char *, const char *,
+typedef void *(*pinb_create_fn)(const char *, const char *, const char *, const char *, const char *, const char *,
                                 const double *, const double *, int);
 typedef unsigned long (*sizeof_fn)(void);
 typedef void (*default_params_fn)(void *);
@@ -170,8 +170,8 @@ int main(int argc, char **argv) {
   void *pctx;
   const char *prefix;
   char pfx[128];
-  if (argc != 14 && argc != 16) {
-    fprintf(stderr, "usage: %s STATES OUT.json BATCHES CALLS PREFIX GEN_O2.so GEN_NATIVE.so PINB.so URDF S E L4 L5 "
+  if (argc != 15 && argc != 17) {
+    fprintf(stderr, "usage: %s STATES OUT.json BATCHES CALLS PREFIX GEN_O2.so GEN_NATIVE.so PINB.so URDF ARM_URDF S E L4 L5 "
                     "[PROFILE_CANDIDATE PROFILE_CALLS]\n", argv[0]);
     return 2;
   }
@@ -216,7 +216,7 @@ int main(int argc, char **argv) {
   lib[0] = must_dlopen(argv[6]);
   lib[1] = strcmp(argv[7], "-") ? must_dlopen(argv[7]) : NULL; /* "-": no native build (valgrind: no AVX-512) */
   pin = must_dlopen(argv[8]);
-  pctx = ((pinb_create_fn)sym(pin, "", "pinb_create"))(argv[9], argv[10], argv[11], argv[12], argv[13],
+  pctx = ((pinb_create_fn)sym(pin, "", "pinb_create"))(argv[9], argv[10], argv[11], argv[12], argv[13], argv[14],
                                                        states + 7, states + 10, (int)states[6]);
   if (!pctx) return 2;
   snprintf(pfx, sizeof pfx, "%s_", prefix);
@@ -260,10 +260,10 @@ int main(int argc, char **argv) {
     C[k].tau_dev = calloc((size_t)K, sizeof(double));
   }
 
-  if (argc == 16) { /* profile one candidate (callgrind) */
-    for (k = 0; k < nc && strcmp(C[k].name, argv[14]); ++k) {}
-    if (k == nc) { fprintf(stderr, "harness: no candidate %s\n", argv[14]); return 2; }
-    run(&C[k], 0, atol(argv[15]));
+  if (argc == 17) { /* profile one candidate (callgrind) */
+    for (k = 0; k < nc && strcmp(C[k].name, argv[15]); ++k) {}
+    if (k == nc) { fprintf(stderr, "harness: no candidate %s\n", argv[15]); return 2; }
+    run(&C[k], 0, atol(argv[16]));
     printf("%g\n", C[k].out[0]);
     return 0;
   }

@@ -16,8 +16,13 @@
 //   pinb_approach_rnea tau = rnea(q, qd, a) (one O(n) pass; the best way to do this law).
 //   pinb_approach_crba tau = C qd + B a with crba + rnea(q, qd, 0) (the generated code's algorithm).
 //
-// Gravity: left out iff gravity_in_law == 0 (robot.gravity_compensated_by_robot), via a copy of the
-// model with zero gravity for the RNEA passes.
+// Models (docs/law.md, "The payload is environment"): the HIC law's B = M and C qd are those of the
+// arm up to the sensor frame S (ARM_URDF = hicgen.model.arm_urdf: the URDF without the inertias of
+// the S link and its descendants; run.py writes it to build/bench/arm.urdf), its G the whole robot's
+// (URDF); the approach law uses the whole robot's B, C and G. Kinematics (frames, Jacobians, drift)
+// are the same in both models; the HIC baselines take them from the arm model.
+// Gravity: left out iff gravity_in_law == 0 (robot.gravity_compensated_by_robot), via copies of the
+// models with zero gravity for the RNEA passes; when it is in, the HIC law adds G of the whole robot.
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
@@ -51,8 +56,9 @@ using Map3 = Eigen::Map<const V3>;
 const auto LWA = pinocchio::LOCAL_WORLD_ALIGNED;
 
 struct Ctx {
-  pinocchio::Model model, model_h;  // model_h: the model used for h = C qd [+ G]
-  pinocchio::Data data;
+  pinocchio::Model model, model_h;  // the whole robot (approach law, G); model_h: for h = C qd [+ G]
+  pinocchio::Model arm, arm_h;      // the arm up to S (HIC law: B, C qd, kinematics); arm_h: zero gravity
+  pinocchio::Data data, arm_data;
   pinocchio::FrameIndex S, E, L4, L5;
   M3 ws_R_b;
   V3 b_p_ws;
@@ -104,7 +110,7 @@ V6 outer_loop(const double *const *arg, const V6 &x, const V6 &xd, const V3 &ws_
 // (k_z, k_att, k_d, z_offset, phi_L5_des); returns cos(theta_L5).
 double null_space(Ctx &c, const double *const *arg, const J6 &J_L4, const J6 &J_L5, const V3 &b_p_E, V7 &gamma_0) {
   const double *ng = arg[13];
-  const auto &oL4 = c.data.oMf[c.L4], &oL5 = c.data.oMf[c.L5];
+  const auto &oL4 = c.arm_data.oMf[c.L4], &oL5 = c.arm_data.oMf[c.L5];
   double cos_L5;
   V3 Phi_L5 = zyx(oL5.rotation(), cos_L5);
   J6 J_im;
@@ -133,23 +139,35 @@ void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V
 
 extern "C" {
 
-void *pinb_create(const char *urdf, const char *S, const char *E, const char *L4, const char *L5,
+void *pinb_create(const char *urdf, const char *arm_urdf, const char *S, const char *E, const char *L4, const char *L5,
                   const double *b_p_ws, const double *b_R_ws_rowmajor, int gravity_in_law) {
   try {
     auto *c = new Ctx;
     pinocchio::urdf::buildModel(urdf, c->model);
-    if (c->model.nv != NV || c->model.nq != NV) {
-      std::fprintf(stderr, "pinb_create: %s has nv = %d, the baseline is built for %d\n", urdf, c->model.nv, NV);
-      delete c;
-      return nullptr;
-    }
+    pinocchio::urdf::buildModel(arm_urdf, c->arm);
+    for (auto *m : {&c->model, &c->arm})
+      if (m->nv != NV || m->nq != NV) {
+        std::fprintf(stderr, "pinb_create: %s has nv = %d, the baseline is built for %d\n",
+                     m == &c->arm ? arm_urdf : urdf, m->nv, NV);
+        delete c;
+        return nullptr;
+      }
     c->model_h = c->model;
     if (!gravity_in_law) c->model_h.gravity.setZero();
+    c->arm_h = c->arm;
+    c->arm_h.gravity.setZero();  // C qd of the arm; G (if in the law) is the whole robot's
     c->data = pinocchio::Data(c->model);
-    c->S = c->model.getFrameId(S);
-    c->E = c->model.getFrameId(E);
-    c->L4 = c->model.getFrameId(L4);
-    c->L5 = c->model.getFrameId(L5);
+    c->arm_data = pinocchio::Data(c->arm);
+    c->S = c->arm.getFrameId(S);
+    c->E = c->arm.getFrameId(E);
+    c->L4 = c->arm.getFrameId(L4);
+    c->L5 = c->arm.getFrameId(L5);
+    for (auto f : {c->S, c->E, c->L4, c->L5})
+      if (f >= (pinocchio::FrameIndex)c->arm.nframes || c->model.frames[f].name != c->arm.frames[f].name) {
+        std::fprintf(stderr, "pinb_create: frames of %s and %s differ\n", urdf, arm_urdf);
+        delete c;
+        return nullptr;
+      }
     c->b_p_ws = Map3(b_p_ws);
     c->ws_R_b = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b_R_ws_rowmajor).transpose();
     c->gravity_in_law = gravity_in_law != 0;
@@ -162,15 +180,16 @@ void *pinb_create(const char *urdf, const char *S, const char *E, const char *L4
 
 int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
   Ctx &c = *static_cast<Ctx *>(ctx);
-  auto &m = c.model;
-  auto &d = c.data;
+  auto &m = c.arm;
+  auto &d = c.arm_data;
   Map7 q(arg[0]), qd(arg[1]);
   Map6 w_S(arg[2]);
   const double mu = arg[14][0], cos_min = arg[15][0];
 
-  pinocchio::crba(m, d, q, pinocchio::Convention::WORLD);  // data.M (upper) and data.J
+  pinocchio::crba(m, d, q, pinocchio::Convention::WORLD);  // data.M (upper, arm) and data.J
   pinocchio::forwardKinematics(m, d, q, qd, c.zero);       // oMi, v, a (qdd = 0)
-  const V7 h = pinocchio::rnea(c.model_h, d, q, qd, c.zero);  // C qd [+ G]
+  V7 h = pinocchio::rnea(c.arm_h, d, q, qd, c.zero);       // C qd of the arm
+  if (c.gravity_in_law) h += pinocchio::computeGeneralizedGravity(c.model, c.data, q);  // G: whole robot
   for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(m, d, f);
   J6 J_S, J_L4, J_L5;
   J_S.setZero(); J_L4.setZero(); J_L5.setZero();
@@ -217,8 +236,8 @@ int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
 
 int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   Ctx &c = *static_cast<Ctx *>(ctx);
-  auto &m = c.model;
-  auto &d = c.data;
+  auto &m = c.arm;
+  auto &d = c.arm_data;
   Map7 q(arg[0]), qd(arg[1]);
   Map6 w_S(arg[2]);
   const double mu = arg[14][0], cos_min = arg[15][0];
@@ -226,8 +245,8 @@ int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   pinocchio::computeMinverse(m, d, q);
   M7 Binv = d.Minv;
   Binv.triangularView<Eigen::StrictlyLower>() = Binv.transpose();
-  V7 h = pinocchio::nonLinearEffects(m, d, q, qd);
-  if (!c.gravity_in_law) h -= pinocchio::computeGeneralizedGravity(m, d, q);
+  V7 h = pinocchio::nonLinearEffects(m, d, q, qd) - pinocchio::computeGeneralizedGravity(m, d, q);  // C qd, arm
+  if (c.gravity_in_law) h += pinocchio::computeGeneralizedGravity(c.model, c.data, q);  // G: whole robot
   pinocchio::computeJointJacobians(m, d, q);
   pinocchio::forwardKinematics(m, d, q, qd, c.zero);
   pinocchio::updateFramePlacements(m, d);

@@ -38,7 +38,7 @@ sys.path.insert(0, str(BENCH))
 from hicgen import load_controller  # noqa: E402
 from hicgen.codegen.build import WARNINGS, build_library  # noqa: E402
 from hicgen.config import load_robot_config  # noqa: E402
-from hicgen.model import b_R_ws, load_model  # noqa: E402
+from hicgen.model import arm_urdf, b_R_ws, load_model  # noqa: E402
 from hicgen.reference import ReferenceLaw  # noqa: E402
 
 PY = sys.executable
@@ -158,7 +158,9 @@ def write_states(path: Path, cfg, n: int, hic, app, rt_rows, gravity_in_law: boo
 
 
 # ------------------------------------------------------------------ stats
-WELL_CONDITIONED = 1e4  # cond(Lambda_S) bound of the "well-conditioned" subset (Lambda_S mixes m and rad: ~1e3-1e4 is typical)
+# cond(Lambda_S) bound of the "well-conditioned" subset. Lambda_S mixes m and rad, and is the arm's up to S
+# (no hand inertia past the sensor: a light wrist), so cond(Lambda_S) >= ~4e4 on every state; 1e5 keeps ~70%.
+WELL_CONDITIONED = 1e5
 
 
 def dev_summary(dev, conds) -> dict:
@@ -359,8 +361,10 @@ def main(argv=None) -> int:
 
     # C / C++ candidates, interleaved
     frames = cfg.frames
+    arm = BUILD / "arm.urdf"  # the arm up to S: B and C q̇ of the HIC law (docs/law.md, "The payload is environment")
+    arm.write_text(arm_urdf(cfg))
     hargs = [str(harness), str(states), str(BUILD / "harness.json"), str(args.batches), str(args.calls), P, str(so_o2),
-             str(so_nat), str(pin_so), str(cfg.urdf), frames.sensor, frames.end_effector, frames.null_space_position,
+             str(so_nat), str(pin_so), str(cfg.urdf), str(arm), frames.sensor, frames.end_effector, frames.null_space_position,
              frames.null_space_attitude]
     log(f"timing C/C++ candidates: {args.batches} interleaved rounds x {args.calls} calls, {args.states} states")
     subprocess.run(hargs, check=True)
@@ -474,7 +478,8 @@ def main(argv=None) -> int:
         closed_loop=loop,
         targets=dict(generated_ns_le_600=med(H, "gen_O2") <= 600.0, speedup_ge_5=med(H, best) / med(H, "gen_O2") >= 5.0,
                      rel_dev_le_1e_12=ref_dev["max"] <= 1e-12,
-                     rel_dev_le_1e_12_well_conditioned=(ref_dev["max_well_conditioned"] or 0.0) <= 1e-12),
+                     rel_dev_le_1e_12_well_conditioned=ref_dev["max_well_conditioned"] is not None
+                     and ref_dev["max_well_conditioned"] <= 1e-12),
         bench_wall_s=time.perf_counter() - t_start,
     )
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")

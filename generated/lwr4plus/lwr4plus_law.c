@@ -58,9 +58,9 @@ extern "C" {
   #endif
 #endif
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   (void)x; (void)y;
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
@@ -70,7 +70,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   (void)x; (void)y;
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L

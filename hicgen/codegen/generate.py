@@ -15,7 +15,7 @@ from pathlib import Path
 import casadi as ca
 import jinja2
 
-from hicgen.codegen.cfix import mark_unused_parameters
+from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.config import CONTROLLER_FIELDS, RobotConfig
 from hicgen.model import load_model
 from hicgen.symbolic import derivation
@@ -95,7 +95,7 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
         for f in named.values():
             cg.add(f)
         cg.generate(str(tmp) + os.sep)
-        (tmp / f"{law}.c").write_text(mark_unused_parameters((tmp / f"{law}.c").read_text()))
+        (tmp / f"{law}.c").write_text(internalize_helpers(mark_unused_parameters((tmp / f"{law}.c").read_text())))
         (tmp / "law").mkdir()
         for name, f in named.items():
             f.save(str(tmp / "law" / f"{name}.casadi"))
