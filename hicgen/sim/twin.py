@@ -298,34 +298,6 @@ def _orientation_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:
     return w
 
 
-def solve_tool_pose(model: mujoco.MjModel, cfg: RobotConfig, ws_p_E, q0=None,
-                    ws_R_E: np.ndarray | None = None, iterations: int = 200) -> np.ndarray:
-    """Joint angles putting E at ws_p_E with ws_R_E (default I: tool down): damped least squares,
-    null-space step towards the middle of the joint ranges."""
-    data = mujoco.MjData(model)
-    qadr, dadr = joint_qpos_adr(model), joint_dof_adr(model)
-    lo, hi = model.jnt_range[robot_joint_ids(model)].T
-    mid = 0.5 * (lo + hi)  # the redundancy is spent moving towards the middle of the joint ranges
-    q = np.zeros(len(qadr)) if q0 is None else np.array(q0, dtype=float)
-    p_des = _ws_to_b(cfg, ws_p_E)
-    R_des = b_R_ws(cfg) @ (np.eye(3) if ws_R_E is None else ws_R_E)
-    body = model.body(cfg.frames.end_effector).id
-    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-    for it in range(iterations):
-        data.qpos[qadr] = q
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        err = np.concatenate([p_des - data.xpos[body], _orientation_error(R_des, data.xmat[body].reshape(3, 3))])
-        if np.linalg.norm(err) < 1e-10:
-            return q
-        mujoco.mj_jacBody(model, data, jacp, jacr, body)
-        J = np.vstack([jacp, jacr])[:, dadr]
-        J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(6))
-        null_gain = 0.1 if it < iterations // 2 else 0.0  # then converge on the task alone
-        q = np.clip(q + J_pinv @ err + null_gain * (np.eye(len(q)) - J_pinv @ J) @ (mid - q), lo, hi)
-    raise RuntimeError(f"solve_tool_pose: no joint solution for E at ws {list(ws_p_E)} (residual {np.linalg.norm(err):.2e})")
-
-
 def measure_contact_stiffness(cfg: RobotConfig, scene: SceneParams | None = None, q0=None,
                               forces=(5.0, 10.0, 15.0, 20.0), settle_time: float = 1.5):
     """k_e (N/m) seen by E pressing the object on the table: slope of press force vs E height.
@@ -343,7 +315,10 @@ def measure_contact_stiffness(cfg: RobotConfig, scene: SceneParams | None = None
     body = model.body(cfg.frames.end_effector).id
     R = b_R_ws(cfg)
     p_des = _ws_to_b(cfg, (*scene.object_xy_ws, scene.object_size[2]))
-    q = solve_tool_pose(model, cfg, (*scene.object_xy_ws, scene.object_size[2] + 1e-3), q0)
+    from hicgen.sim.ik import solve_ik
+
+    q = solve_ik(cfg, (*scene.object_xy_ws, scene.object_size[2] + scene.foam_thickness + 1e-3), np.eye(3),
+                 np.array(cfg.q_home if q0 is None else q0), np.random.default_rng(0))
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
     kp, dp, ko, do, dq = 2000.0, 60.0, 20.0, 0.3, 0.2
     heights = []
