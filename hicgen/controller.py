@@ -100,19 +100,22 @@ class CasadiLaw(_Law):
 class Runtime:
     """One controller instance of the C runtime: init with params, then step per control period."""
 
+    _SIGNATURES = {"init": ct.c_uint32, "set_params": ct.c_uint32, "approach_start": ct.c_uint32,
+                   "step_approach": ct.c_uint32, "step_hic": ct.c_uint32, "clear_faults": None, "diagnostics": None}
+
     def __init__(self, ctrl: "Controller", params: dict | None = None):
         self.ctrl, self.lib, P = ctrl, ctrl.lib, ctrl.prefix
         self.n = ctrl.n
+        self._c = {}
+        for name, restype in self._SIGNATURES.items():
+            f = self.lib[f"{P}_{name}"]
+            f.restype = restype
+            self._c[name] = f
         self._buf = ct.create_string_buffer(self.lib[f"{P}_sizeof_controller"]())
         self.params = ctrl.default_params()
         if params:
             self.params.update({k: np.asarray(v, dtype=float) for k, v in params.items()})
         self.status = self.init()
-
-    def _fn(self, suffix, restype=ct.c_uint32):
-        f = self.lib[f"{self.ctrl.prefix}_{suffix}"]
-        f.restype = restype
-        return f
 
     def _params_array(self) -> np.ndarray:
         unknown = sorted(set(self.params) - {p["name"] for p in self.ctrl.manifest["params"]})
@@ -129,14 +132,14 @@ class Runtime:
     def init(self) -> int:
         """(Re)initialise with self.params; returns the status word (0 = ok)."""
         self._p = self._params_array()
-        return int(self._fn("init")(self._buf, self._p.ctypes.data_as(_DBL_P)))
+        return int(self._c["init"](self._buf, self._p.ctypes.data_as(_DBL_P)))
 
     def set_params(self, **changes) -> int:
         """Change parameters without resetting the runtime's state; returns 0 or HICGEN_BAD_PARAMS."""
         candidate = {**self.params, **{k: np.asarray(v, dtype=float).reshape(-1) for k, v in changes.items()}}
         old, self.params = self.params, candidate
         p = self._params_array()
-        st = int(self._fn("set_params")(self._buf, p.ctypes.data_as(_DBL_P)))
+        st = int(self._c["set_params"](self._buf, p.ctypes.data_as(_DBL_P)))
         if st:
             self.params = old
         else:
@@ -145,12 +148,12 @@ class Runtime:
 
     def approach_start(self, q0, q_f, T: float) -> int:
         q0, q_f = self._vec(q0, self.n), self._vec(q_f, self.n)
-        return int(self._fn("approach_start")(self._buf, q0.ctypes.data_as(_DBL_P), q_f.ctypes.data_as(_DBL_P),
+        return int(self._c["approach_start"](self._buf, q0.ctypes.data_as(_DBL_P), q_f.ctypes.data_as(_DBL_P),
                                               ct.c_double(T)))
 
     def step_approach(self, q):
         q, tau = self._vec(q, self.n), np.zeros(self.n)
-        st = self._fn("step_approach")(self._buf, q.ctypes.data_as(_DBL_P), tau.ctypes.data_as(_DBL_P))
+        st = self._c["step_approach"](self._buf, q.ctypes.data_as(_DBL_P), tau.ctypes.data_as(_DBL_P))
         return tau, int(st)
 
     def step_hic(self, q, w_meas, x_des, xd_des=None, xdd_des=None, F_des=None, s=None):
@@ -160,16 +163,16 @@ class Runtime:
                               self._vec(z6 if xdd_des is None else xdd_des, 6), self._vec(z3 if F_des is None else F_des, 3),
                               self._vec(z3 if s is None else s, 3)])
         q, w, tau = self._vec(q, self.n), self._vec(w_meas, 6), np.zeros(self.n)
-        st = self._fn("step_hic")(self._buf, q.ctypes.data_as(_DBL_P), w.ctypes.data_as(_DBL_P),
+        st = self._c["step_hic"](self._buf, q.ctypes.data_as(_DBL_P), w.ctypes.data_as(_DBL_P),
                                   ref.ctypes.data_as(_DBL_P), tau.ctypes.data_as(_DBL_P))
         return tau, int(st)
 
     def clear_faults(self) -> None:
-        self._fn("clear_faults", None)(self._buf)
+        self._c["clear_faults"](self._buf)
 
     def diagnostics(self) -> dict:
         out = np.zeros(6 * 4 + 3 + 3 + 3 + self.n + 2)
-        self._fn("diagnostics", None)(self._buf, out.ctypes.data_as(_DBL_P))
+        self._c["diagnostics"](self._buf, out.ctypes.data_as(_DBL_P))
         keys = [("w_S", 6), ("x", 6), ("xd", 6), ("a_cmd", 6), ("ws_F", 3), ("pivot_min", 1), ("cos_theta", 1),
                 ("cos_theta_L5", 1), ("s", 3), ("qd", self.n), ("status", 1), ("latched", 1)]
         d, i = {}, 0

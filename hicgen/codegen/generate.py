@@ -18,6 +18,7 @@ import jinja2
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.config import CONTROLLER_FIELDS, RobotConfig
 from hicgen.model import load_model
+from hicgen.sim.twin import write_scene
 from hicgen.symbolic import derivation
 from hicgen.symbolic.derivation import Derivation
 
@@ -78,7 +79,7 @@ def _check_order(f: ca.Function, spec, prefix: str) -> None:
 
 def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
     """Write generated/<robot>/ from the config and the exported primitives; returns the manifest."""
-    load_model(cfg)
+    model = load_model(cfg)
     P = cfg.name
     law = f"{P}_law"
     deriv = Derivation(cfg, primitives_dir, prefix=f"{P}_")
@@ -104,7 +105,6 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
                   iw=max(1, max(f.sz_iw() for f in named.values())), w=max(f.sz_w() for f in named.values()))
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), keep_trailing_newline=True,
                                  undefined=jinja2.StrictUndefined, trim_blocks=False)
-        model = load_model(cfg)
         ctx = dict(P=P, robot=cfg.name, law=law, n=cfg.n, joints=list(model.names)[1:], frames=cfg.frames,
                    gravity_in_law=deriv.gravity_in_law, status_bits=STATUS_BITS, params=runtime_params(cfg), sz=sz,
                    functions=[f.name() for f in named.values()], fn={k: f.name() for k, f in named.items()})
@@ -123,7 +123,8 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
                         null_space_attitude=cfg.frames.null_space_attitude,
                         b_p_ws=list(cfg.frames.b_p_ws), b_rpy_ws=list(cfg.frames.b_rpy_ws)),
             functions={k: dict(c_name=f.name(), inputs=_io(f, "in"), outputs=_io(f, "out"),
-                               n_instructions=f.n_instructions(), n_instructions_before_cse=before_cse[k], sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
+                               n_instructions=f.n_instructions(), n_instructions_before_cse=before_cse[k],
+                               sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
                        for k, f in named.items()},
             work=sz,
             params=[dict(name=f["name"], size=f["size"], default=[float(v) for v in f["default"]], doc=f["doc"])
@@ -133,13 +134,9 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
             inputs=inputs,
         )
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        try:
-            from hicgen.sim.twin import write_scene
-        except ImportError:
-            write_scene = None
-        if write_scene is not None:
-            write_scene(cfg, tmp / "scene.xml")
-        manifest["files"] = {p.name: _sha256(p) for p in sorted(tmp.rglob("*")) if p.is_file()}
+        write_scene(cfg, tmp / "scene.xml")  # the MuJoCo twin, for a user's viewer (the sim rebuilds it exactly)
+        manifest["files"] = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
+        os.chmod(tmp, 0o755)
         if out_dir.exists():
             shutil.rmtree(out_dir)
         os.replace(tmp, out_dir)

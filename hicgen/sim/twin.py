@@ -239,6 +239,7 @@ def write_scene(cfg: RobotConfig, path: str | Path, scene: SceneParams | None = 
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "wb") as f:
         f.write(text)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, path)
     return path
 
