@@ -87,19 +87,44 @@ def test_casadi_backend_gives_the_same_law(model, ctrl):
         assert rel_err(ctrl.law.hic_tau(**kw)["tau"], debug.law.hic_tau(**kw)["tau"]) < 1e-13
 
 
-def test_gravity_in_law_variant_equals_reference(cfg, model, primitives_dir, tmp_path):
-    """The config's switch: a robot that does not compensate gravity gets G(q) in the generated law."""
+def generate_variant(cfg, primitives_dir, tmp_path, edit):
+    """A config variant, generated and compiled in tmp_path: (config, controller)."""
     import shutil
 
     from hicgen.codegen.generate import generate
     from hicgen.config import load_robot_config
 
     shutil.copy(cfg.urdf, tmp_path / cfg.urdf.name)
-    text = cfg.path.read_text().replace("gravity_compensated_by_robot = true", "gravity_compensated_by_robot = false")
-    (tmp_path / "robot.toml").write_text(text)
-    cfg_g = load_robot_config(tmp_path / "robot.toml")
-    generate(cfg_g, primitives_dir, tmp_path / "gen")
-    ctrl_g = load_controller(tmp_path / "gen", lib_dir=tmp_path / "lib")
+    (tmp_path / "robot.toml").write_text(edit(cfg.path.read_text()))
+    variant = load_robot_config(tmp_path / "robot.toml")
+    generate(variant, primitives_dir, tmp_path / "gen")
+    return variant, load_controller(tmp_path / "gen", lib_dir=tmp_path / "lib")
+
+
+def test_tilted_and_shifted_table_equals_reference(cfg, model, primitives_dir, tmp_path):
+    """The configured table is level: a rotated, shifted ws catches any ws_R_b / b_R_ws mix-up."""
+    cfg_t, ctrl_t = generate_variant(cfg, primitives_dir, tmp_path, lambda t: t.replace(
+        "position = [0.55, 0.0, 0.05]", "position = [0.45, -0.1, 0.12]").replace(
+        "rpy = [0.0, 0.0, 0.0]", "rpy = [0.15, -0.25, 0.8]"))
+    ref_t = ReferenceLaw(cfg_t, gravity_in_law=False)
+    rng = np.random.default_rng(8)
+    checked = 0
+    for _ in range(150):
+        kw = random_hic_inputs(model, rng)
+        exp = ref_t.hic_tau(**kw)
+        if np.linalg.cond(np.linalg.inv(exp["Lambda_S"])) > 1e7:
+            continue
+        out = ctrl_t.law.hic_tau(**kw)
+        for key in ("tau", "x", "xd", "a_cmd", "ws_F"):
+            assert rel_err(out[key], exp[key]) < TOL, key
+        checked += 1
+    assert checked > 100
+
+
+def test_gravity_in_law_variant_equals_reference(cfg, model, primitives_dir, tmp_path):
+    """The config's switch: a robot that does not compensate gravity gets G(q) in the generated law."""
+    cfg_g, ctrl_g = generate_variant(cfg, primitives_dir, tmp_path, lambda t: t.replace(
+        "gravity_compensated_by_robot = true", "gravity_compensated_by_robot = false"))
     assert ctrl_g.manifest["gravity_in_law"]
     ref_g = ReferenceLaw(cfg_g, gravity_in_law=True)
     rng = np.random.default_rng(6)
