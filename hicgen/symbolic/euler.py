@@ -20,10 +20,20 @@ def zyx_from_R(R):
 class RateMap:
     """T(Phi) with omega = T Phi_dot, its inverse and derivative; 1/cos(theta) guarded by c_bar >= cos_min."""
 
-    def __init__(self, Phi, cos_theta, cos_min):
+    def __init__(self, Phi, cos_theta, cos_min, trig=None):
+        """trig = (sin psi, cos psi, sin theta) when already known (see of_R), else from Phi."""
         psi, theta = Phi[0], Phi[1]
         self.c_bar = ca.fmax(cos_theta, cos_min)
-        self.s_psi, self.c_psi, self.s_theta = ca.sin(psi), ca.cos(psi), ca.sin(theta)
+        self.s_psi, self.c_psi, self.s_theta = trig if trig is not None else (ca.sin(psi), ca.cos(psi), ca.sin(theta))
+
+    @classmethod
+    def of_R(cls, R, cos_min):
+        """(Phi, cos theta, RateMap) of a rotation, the sines and cosines read off R instead of
+        recomputed from the angles: sin psi = R10 / cos theta, cos psi = R00 / cos theta,
+        sin theta = -R20 (four transcendental calls fewer; 0 / tiny = 0 at the exact singularity)."""
+        Phi, cos_theta = zyx_from_R(R)
+        den = ca.fmax(cos_theta, 1e-300)
+        return Phi, cos_theta, cls(Phi, cos_theta, cos_min, (R[1, 0] / den, R[0, 0] / den, -R[2, 0]))
 
     def T(self):
         sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar

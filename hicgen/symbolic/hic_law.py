@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 
 from hicgen.symbolic.euler import wrap
-from hicgen.symbolic.linalg import ldl, ldl_solve, min_of
+from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, weighted_gram
 
 
 def a_cmd(x, xd, ws_F, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f):
@@ -27,12 +27,15 @@ def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
 
     With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (+ mu I); one 6x6 LDL^T
     serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) - J_S B^-1 gamma_0)).
-    Returns (tau, pivot_min)."""
+    With B = L_B D_B L_B^T and Y = L_B^-1 J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle once) and
+    J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
     L_B, d_B = B_factor
-    Binv_JT = ldl_solve(L_B, d_B, b_J_S.T)                     # B^-1 J_S^T (n x 6)
-    Lambda_S_inv = b_J_S @ Binv_JT + mu * ca.SX.eye(6)
+    Y = ldl_forward(L_B, b_J_S.T)                                # L_B^-1 J_S^T (n x 6)
+    Lambda_S_inv = weighted_gram(Y, d_B) + mu * ca.SX.eye(6)
     L, d = ldl(Lambda_S_inv)
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Binv_JT.T @ gamma_0   # J_S B^-1 gamma_0 = (B^-1 J_S^T)^T gamma_0
+    g = ldl_forward(L_B, gamma_0)
+    JBinv_gamma_0 = Y.T @ ca.vertcat(*[g[k] / d_B[k] for k in range(len(d_B))])
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, d, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)
 

@@ -32,6 +32,29 @@ def ldl_solve(L, d, B):
     return ca.horzcat(*cols)
 
 
+def ldl_forward(L, B):
+    """L^-1 B for a unit lower-triangular L (forward substitution), column by column."""
+    n = len(L)
+    cols = []
+    for c in range(B.size2()):
+        y = [None] * n
+        for i in range(n):
+            y[i] = B[i, c] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+        cols.append(ca.vertcat(*y))
+    return ca.horzcat(*cols)
+
+
+def weighted_gram(Y, d):
+    """Y^T diag(d)^-1 Y, each entry of the upper triangle computed once and mirrored (symmetric)."""
+    m = Y.size2()
+    G = ca.SX.zeros(m, m)
+    for i in range(m):
+        for j in range(i, m):
+            G[i, j] = sum((Y[k, i] * Y[k, j] / d[k] for k in range(Y.size1())), ca.SX(0))
+            G[j, i] = G[i, j]
+    return G
+
+
 def skew(r):
     """[r]x such that [r]x v = r x v."""
     return ca.vertcat(ca.horzcat(0, -r[2], r[1]), ca.horzcat(r[2], 0, -r[0]), ca.horzcat(-r[1], r[0], 0))

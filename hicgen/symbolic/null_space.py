@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from hicgen.symbolic.euler import RateMap, wrap, zyx_from_R
+from hicgen.symbolic.euler import RateMap, wrap
 
 
 def gamma_0(prims, frames, q, qd, b_p_E, null_gains, cos_min):
@@ -17,8 +17,8 @@ def gamma_0(prims, frames, q, qd, b_p_E, null_gains, cos_min):
     L4, L5 = frames.null_space_position, frames.null_space_attitude
     b_p_L4, _ = prims.pose(L4, q)
     _, b_R_L5 = prims.pose(L5, q)
-    Phi_L5, cos_theta_L5 = zyx_from_R(b_R_L5)
-    T_inv = RateMap(Phi_L5, cos_theta_L5, cos_min).T_inv()
+    Phi_L5, cos_theta_L5, rates_L5 = RateMap.of_R(b_R_L5, cos_min)
+    T_inv = rates_L5.T_inv()
     J_im = ca.vertcat(prims.J(L4, q)[0:3, :], T_inv @ prims.J(L5, q)[3:6, :])
     e_z = b_p_E[2] + z_offset - b_p_L4[2]
     e_att = wrap(phi_L5_des - Phi_L5[2])

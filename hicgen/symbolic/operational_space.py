@@ -6,7 +6,7 @@ import dataclasses
 
 import casadi as ca
 
-from hicgen.symbolic.euler import RateMap, zyx_from_R
+from hicgen.symbolic.euler import RateMap
 from hicgen.symbolic.linalg import blkdiag, skew
 
 
@@ -28,8 +28,7 @@ def operational_state(prims, frames, ws_R_b, b_p_ws, q, qd, cos_min) -> Operatio
     b_p_S, _ = prims.pose(S, q)
     b_J_S = prims.J(S, q)
     ws_p_E = ws_R_b @ (b_p_E - b_p_ws)
-    Phi, cos_theta = zyx_from_R(ws_R_b @ b_R_E)
-    rates = RateMap(Phi, cos_theta, cos_min)
+    Phi, cos_theta, rates = RateMap.of_R(ws_R_b @ b_R_E, cos_min)
     T, T_inv = rates.T(), rates.T_inv()
 
     r = b_p_E - b_p_S
