@@ -250,12 +250,6 @@ def robot_joint_ids(model: mujoco.MjModel) -> np.ndarray:
     return np.array([j for j in range(model.njnt) if model.jnt_bodyid[j] != obj])
 
 
-def robot_body_ids(model: mujoco.MjModel) -> np.ndarray:
-    """Ids of the robot's bodies: the subtree of the first robot joint's root body (not world, table, object)."""
-    root = model.body_rootid[model.jnt_bodyid[robot_joint_ids(model)[0]]]
-    return np.array([b for b in range(1, model.nbody) if model.body_rootid[b] == root])
-
-
 def joint_qpos_adr(model: mujoco.MjModel) -> np.ndarray:
     """qpos addresses of the robot joints (q = data.qpos[joint_qpos_adr(model)])."""
     return model.jnt_qposadr[robot_joint_ids(model)]
