@@ -43,10 +43,10 @@ def hic_blocks(cfg, primitives_dir) -> dict:
     blocks.append(("Jacobians J_S, J_L4 (v rows), J_L5 (w rows)",
                    [J_S, p.J(fr.null_space_position, q)[0:3, :], p.J(fr.null_space_attitude, q)[3:6, :]]))
     blocks.append(("drift Jdot_E qd (classical acceleration)", [p.Jdot_qdot(fr.end_effector, q, qd)]))
-    h = d._h(q, qd)
-    blocks.append(("C(q, qd) qd (RNEA)" + (" + G" if d.gravity_in_law else ""), [h]))
-    B = p.M(q)
-    blocks.append(("B(q) (CRBA)", [B]))
+    h = d._h(q, qd, arm=True)  # the HIC law inverts the arm up to S (docs/law.md)
+    blocks.append(("C(q, qd) qd of the arm (RNEA)" + (" + G" if d.gravity_in_law else ""), [h]))
+    B = p.M_arm(q)
+    blocks.append(("B(q) of the arm (CRBA)", [B]))
     op = operational_space.operational_state(p, fr, d.ws_R_b, d.b_p_ws, q, qd, i["cos_min"])
     blocks.append(("operational state: Euler ZYX, T, x, xd, A^-1, Jdot_A qd", [op.x, op.xd, op.A_inv, op.Jdot_A_qdot]))
     ws_F = d.ws_R_b @ i["w_S"][0:3]
@@ -57,16 +57,17 @@ def hic_blocks(cfg, primitives_dir) -> dict:
     blocks.append(("null space gamma_0", [gamma_0, cos_L5]))
     L_B, d_B = hic_law.joint_space_factor(B)
     blocks.append(("LDL^T of B (7x7)", [ca.vertcat(*[L_B[r][c] for r in range(d.n) for c in range(r)]), ca.vertcat(*d_B)]))
-    from hicgen.symbolic.linalg import ldl, ldl_solve, min_of
+    from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
 
-    Binv_JT = ldl_solve(L_B, d_B, J_S.T)
-    blocks.append(("B^-1 J_S^T (7x7 solve, 6 columns)", [Binv_JT]))
-    Lsi = J_S @ Binv_JT + i["mu"] * ca.SX.eye(6)
-    blocks.append(("J_S B^-1 J_S^T + mu I (6x6, lower triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
+    Y = ldl_forward(L_B, J_S.T)
+    blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))
+    W = scale_rows(Y, d_B)
+    Lsi = symmetric_product(Y, W) + i["mu"] * ca.SX.eye(6)
+    blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y + mu I (upper triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
     L, dd = ldl(Lsi)
     blocks.append(("LDL^T of Lambda_S^-1 (6x6) + pivot_min", [ca.vertcat(*[L[r][c] for r in range(6) for c in range(r)]),
                                                              min_of(dd)]))
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Binv_JT.T @ gamma_0
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, gamma_0)
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))

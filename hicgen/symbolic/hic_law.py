@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 
 from hicgen.symbolic.euler import wrap
-from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, weighted_gram
+from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
 
 
 def a_cmd(x, xd, ws_F, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f):
@@ -31,10 +31,10 @@ def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
     J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
     L_B, d_B = B_factor
     Y = ldl_forward(L_B, b_J_S.T)                                # L_B^-1 J_S^T (n x 6)
-    Lambda_S_inv = weighted_gram(Y, d_B) + mu * ca.SX.eye(6)
+    W = scale_rows(Y, d_B)                                       # D_B^-1 L_B^-1 J_S^T
+    Lambda_S_inv = symmetric_product(Y, W) + mu * ca.SX.eye(6)
     L, d = ldl(Lambda_S_inv)
-    g = ldl_forward(L_B, gamma_0)
-    JBinv_gamma_0 = Y.T @ ca.vertcat(*[g[k] / d_B[k] for k in range(len(d_B))])
+    JBinv_gamma_0 = W.T @ ldl_forward(L_B, gamma_0)
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, d, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)

@@ -12,8 +12,9 @@ def ldl(A):
     d = [None] * n
     for j in range(n):
         d[j] = A[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        inv_d = 1 / d[j]  # one division per column, products below
         for i in range(j + 1, n):
-            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) * inv_d
     return L, d
 
 
@@ -44,13 +45,19 @@ def ldl_forward(L, B):
     return ca.horzcat(*cols)
 
 
-def weighted_gram(Y, d):
-    """Y^T diag(d)^-1 Y, each entry of the upper triangle computed once and mirrored (symmetric)."""
+def scale_rows(Y, d):
+    """diag(d)^-1 Y: one reciprocal per row, then products."""
+    inv = [1 / d[k] for k in range(len(d))]
+    return ca.vertcat(*[Y[k, :] * inv[k] for k in range(len(d))])
+
+
+def symmetric_product(Y, W):
+    """Y^T W when it is known to be symmetric: the upper triangle computed once and mirrored."""
     m = Y.size2()
     G = ca.SX.zeros(m, m)
     for i in range(m):
         for j in range(i, m):
-            G[i, j] = sum((Y[k, i] * Y[k, j] / d[k] for k in range(Y.size1())), ca.SX(0))
+            G[i, j] = ca.dot(Y[:, i], W[:, j])
             G[j, i] = G[i, j]
     return G
 
