@@ -247,6 +247,6 @@ def test_thin_object_lies_on_the_table_and_friction_holds_it(cfg, mj_model):
 def test_contact_stiffness_is_linear_about_1_5e4_N_per_m(cfg, timestep):
     k_e, forces, heights = twin.measure_contact_stiffness(cfg, twin.SceneParams(timestep=timestep))
     secant = -np.diff(forces) / np.diff(heights)
-    assert 1.2e4 < k_e < 1.8e4, k_e
+    assert k_e == pytest.approx(1.47e4, rel=0.2), k_e
     assert np.all(np.abs(secant / k_e - 1.0) < 0.01), secant
     assert np.all(heights > 0.5 * twin.SceneParams().object_size[2])  # pad far from the table at 20 N
