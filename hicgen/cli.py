@@ -37,23 +37,27 @@ def _inspect(args) -> None:
     print(f"derivation report: {args.report}")
 
 
-def _demo(args) -> None:
+def _config_and_controller(args):
+    """The robot config and its generated controller (--generated, default generated/<robot>)."""
     from hicgen.controller import load_controller
-    from hicgen.sim.demo import print_summary, run_demo
 
     cfg = load_robot_config(args.config)
-    ctrl = load_controller(args.generated or f"generated/{cfg.name}")
+    return cfg, load_controller(args.generated or f"generated/{cfg.name}")
+
+
+def _demo(args) -> None:
+    from hicgen.sim.demo import print_summary, run_demo
+
+    cfg, ctrl = _config_and_controller(args)
     seeds = tuple(range(args.seeds))
     summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render, also_300hz=True)
     print_summary(summary, Path(args.out))
 
 
 def _scenarios(args) -> None:
-    from hicgen.controller import load_controller
     from hicgen.sim.seed_scenarios import run
 
-    cfg = load_robot_config(args.config)
-    run(cfg, load_controller(args.generated or f"generated/{cfg.name}"), Path(args.out))
+    run(*_config_and_controller(args), Path(args.out))
     print(f"wrote {args.out}/scenarios.json")
 
 

@@ -169,26 +169,26 @@ def test_plant_fext_convention_matches_numeric_dynamics(ref_g):
     assert err < 1e-10
 
 
-def test_hic_torque_gives_commanded_acceleration(ref_g):
-    rng = np.random.default_rng(2)
-    err = 0.0
-    for _ in range(N_STATES):
-        inp = random_inputs(ref_g, rng)
-        out = ref_g.hic_tau(**inp)
-        qdd = plant_qdd(ref_g, inp["q"], inp["qd"], out["tau"], inp["w_S"])
-        err = max(err, rel_xdd(measured_xdd(ref_g, inp["q"], inp["qd"], qdd), out, qdd))
-    report(f"x'' = a_cmd (gravity_in_law={ref_g.gravity_in_law})", err)
-    assert err < 1e-9
-
-
-def test_hic_on_both_ws_poses(ref):
-    rng = np.random.default_rng(3)
+def worst_xdd_error(ref, seed):
+    """max over random states of |x'' - a_cmd| (relative), x'' through the plant under the HIC torque."""
+    rng = np.random.default_rng(seed)
     err = 0.0
     for _ in range(N_STATES):
         inp = random_inputs(ref, rng)
         out = ref.hic_tau(**inp)
         qdd = plant_qdd(ref, inp["q"], inp["qd"], out["tau"], inp["w_S"])
         err = max(err, rel_xdd(measured_xdd(ref, inp["q"], inp["qd"], qdd), out, qdd))
+    return err
+
+
+def test_hic_torque_gives_commanded_acceleration(ref_g):
+    err = worst_xdd_error(ref_g, 2)
+    report(f"x'' = a_cmd (gravity_in_law={ref_g.gravity_in_law})", err)
+    assert err < 1e-9
+
+
+def test_hic_on_both_ws_poses(ref):
+    err = worst_xdd_error(ref, 3)
     report("x'' = a_cmd (config and tilted ws)", err)
     assert err < 1e-9
 

@@ -22,6 +22,15 @@ def joint_space_factor(B):
     return ldl(B)
 
 
+def lambda_S_factor(b_J_S, B_factor, mu):
+    """Y = L_B^-1 J_S^T, W = D_B^-1 Y and the LDL^T (L, d) of Lambda_S^-1 = Y^T W + mu I = J_S B^-1 J_S^T + mu I."""
+    L_B, d_B = B_factor
+    Y = ldl_forward(L_B, b_J_S.T)                                # L_B^-1 J_S^T (n x 6)
+    W = scale_rows(Y, d_B)                                       # D_B^-1 L_B^-1 J_S^T
+    L, d = ldl(symmetric_product(Y, W) + mu * ca.SX.eye(6))
+    return Y, W, L, d
+
+
 def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
     """tau = h + J_S^T (Lambda_A a - Lambda_A Jdot_A qdot + w_S) + (I - J_S^T Jbar_S^T) gamma_0.
 
@@ -29,23 +38,18 @@ def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
     serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) - J_S B^-1 gamma_0)).
     With B = L_B D_B L_B^T and Y = L_B^-1 J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle once) and
     J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
-    L_B, d_B = B_factor
-    Y = ldl_forward(L_B, b_J_S.T)                                # L_B^-1 J_S^T (n x 6)
-    W = scale_rows(Y, d_B)                                       # D_B^-1 L_B^-1 J_S^T
-    Lambda_S_inv = symmetric_product(Y, W) + mu * ca.SX.eye(6)
-    L, d = ldl(Lambda_S_inv)
-    JBinv_gamma_0 = W.T @ ldl_forward(L_B, gamma_0)
+    _, W, L, d = lambda_S_factor(b_J_S, B_factor, mu)
+    JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], gamma_0)
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, d, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)
 
 
 def inner_loop_blocks(b_J_S, B_factor, op, mu):
-    """Lambda_A = Lambda_S A^-1 and the null projector I - J_S^T Jbar_S^T, for inspection only (the law
-    never forms them)."""
-    L_B, d_B = B_factor
-    Binv_JT = ldl_solve(L_B, d_B, b_J_S.T)
-    L, d = ldl(b_J_S @ Binv_JT + mu * ca.SX.eye(6))
+    """Lambda_A = Lambda_S A^-1 and the null projector I - J_S^T Jbar_S^T from the law's own factorization,
+    for inspection only (the law never forms them)."""
+    _, _, L, d = lambda_S_factor(b_J_S, B_factor, mu)
     Lambda_A = ldl_solve(L, d, op.A_inv)
+    Binv_JT = ldl_solve(*B_factor, b_J_S.T)                        # B^-1 J_S^T
     Jbar_S_T = ldl_solve(L, d, Binv_JT.T)                          # Lambda_S J_S B^-1
     return dict(Lambda_A=Lambda_A, null_projector=ca.SX.eye(b_J_S.size2()) - b_J_S.T @ Jbar_S_T)
