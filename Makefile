@@ -6,10 +6,9 @@ VENV       := .venv
 PY         := $(VENV)/bin/python
 VENV_STAMP := $(VENV)/.installed
 PYTHON3    ?= python3
-PRIMS      := build/$(ROBOT)/primitives
 GEN        := generated/$(ROBOT)
 
-.PHONY: setup exporter primitives generate check-generated inspect test demo scenarios bench clean
+.PHONY: setup exporter generate check-generated inspect test demo scenarios bench clean
 
 setup: $(VENV_STAMP)
 
@@ -23,25 +22,22 @@ include hicgen/exporter/build.mk
 
 exporter: $(EXPORTER)
 
-# Symbolic primitives of the robot (serialized casadi Functions), re-exported when the model changes.
-$(PRIMS)/.stamp: $(EXPORTER) $(CONFIG) $(wildcard hicgen/robots/$(ROBOT)/*.urdf) hicgen/exporter/__init__.py hicgen/model.py | $(VENV_STAMP)
-	$(PY) -m hicgen.cli export --config $(CONFIG) --out $(PRIMS) --exporter $(EXPORTER)
-	touch $@
+# Derivation + code generation into generated/<robot>/ (committed). The primitives are exported once
+# per content key (build/primitives/<key>/: URDF texts, frames, exporter sources) and reused after.
+generate: $(EXPORTER) | $(VENV_STAMP)
+	$(PY) -m hicgen.cli generate --config $(CONFIG) --out $(GEN)
 
-primitives: $(PRIMS)/.stamp
+# Fails when `make generate` would change a committed generated/<robot>/ (every shipped robot).
+SHIPPED := $(patsubst hicgen/robots/%/robot.toml,%,$(wildcard hicgen/robots/*/robot.toml))
+check-generated: $(EXPORTER) | $(VENV_STAMP)
+	@for r in $(SHIPPED); do \
+	  rm -rf build/regen/$$r && \
+	  $(PY) -m hicgen.cli generate --config hicgen/robots/$$r/robot.toml --out build/regen/$$r > /dev/null && \
+	  diff -r generated/$$r build/regen/$$r && echo "generated/$$r is up to date" || exit 1; \
+	done
 
-# Derivation + code generation into generated/<robot>/ (committed).
-generate: $(PRIMS)/.stamp
-	$(PY) -m hicgen.cli generate --config $(CONFIG) --primitives $(PRIMS) --out $(GEN)
-
-# Fails when `make generate` would change the committed generated/<robot>/.
-check-generated: $(PRIMS)/.stamp
-	rm -rf build/$(ROBOT)/regen
-	$(PY) -m hicgen.cli generate --config $(CONFIG) --primitives $(PRIMS) --out build/$(ROBOT)/regen
-	diff -r $(GEN) build/$(ROBOT)/regen && echo "generated/$(ROBOT) is up to date"
-
-inspect: $(PRIMS)/.stamp
-	$(PY) -m hicgen.cli inspect --config $(CONFIG) --primitives $(PRIMS) --report out/inspect/derivation.md
+inspect: $(EXPORTER) | $(VENV_STAMP)
+	$(PY) -m hicgen.cli inspect --config $(CONFIG) --report out/inspect/derivation.md
 
 test: check-generated
 	$(PY) -m pytest -q; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$rc
@@ -57,7 +53,7 @@ scenarios: $(VENV_STAMP)
 
 BENCH_FLAGS ?=
 
-bench: $(PRIMS)/.stamp
+bench: $(EXPORTER) | $(VENV_STAMP)
 	$(PY) bench/run.py --config $(CONFIG) --out out/bench $(BENCH_FLAGS)
 
 clean:

@@ -1,4 +1,7 @@
-"""hicgen command line: export, generate, inspect, demo."""
+"""hicgen command line: export, generate, inspect, demo, scenarios.
+
+Every error is one line naming the file, field, frame or parameter (exit code 2); a run whose gates
+fail exits with 1. Default paths are relative to the repository, not the current directory."""
 
 from __future__ import annotations
 
@@ -6,104 +9,129 @@ import argparse
 import sys
 from pathlib import Path
 
-from hicgen.config import ConfigError, load_robot_config
+from hicgen.config import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPORTER = ROOT / "build/exporter/hicgen-export"
 
 
-def _export(args) -> None:
-    from hicgen.exporter import export_primitives
+def _robot(args):
+    from hicgen.robot import Robot
 
-    cfg = load_robot_config(args.config)
-    paths = export_primitives(cfg, Path(args.out), Path(args.exporter))
-    print(f"exported {len(paths)} primitives of {cfg.name} to {args.out}")
+    return Robot.load(args.config)
 
 
-def _generate(args) -> None:
+def _export(args) -> int:
+    from hicgen.artifacts import ensure_primitives
+
+    robot = _robot(args)
+    out, key = ensure_primitives(robot, Path(args.exporter))
+    print(f"primitives of {robot.cfg.name}: {out} (content key {key})")
+    return 0
+
+
+def _generate(args) -> int:
+    from hicgen.artifacts import ensure_primitives
     from hicgen.codegen.generate import generate
 
-    cfg = load_robot_config(args.config)
-    manifest = generate(cfg, Path(args.primitives), Path(args.out))
+    robot = _robot(args)
+    prims, key = ensure_primitives(robot, Path(args.exporter))
+    out = Path(args.out) if args.out else ROOT / "generated" / robot.cfg.name
+    manifest = generate(robot, prims, out, key)
     counts = ", ".join(f"{k} {v['n_instructions']}" for k, v in manifest["functions"].items())
-    print(f"generated {args.out} ({len(manifest['files'])} files); SX instructions: {counts}")
+    print(f"generated {out} ({len(manifest['files']) + 1} files, build id {manifest['build_id']}); "
+          f"SX instructions: {counts}")
+    return 0
 
 
-def _inspect(args) -> None:
+def _inspect(args) -> int:
+    from hicgen.artifacts import ensure_primitives
     from hicgen.inspect import block_table, report
 
-    cfg = load_robot_config(args.config)
+    robot = _robot(args)
+    prims, _ = ensure_primitives(robot, Path(args.exporter))
     print(f"{'block':16s} {'shape':>6s} {'nnz':>5s} {'SX before':>10s} {'after cse':>10s}  inputs")
-    for r in block_table(cfg, Path(args.primitives)):
+    for r in block_table(robot, prims):
         print(f"{r['block']:16s} {r['shape']:>6s} {r['nnz']:5d} {r['n_before']:10d} {r['n_after']:10d}  {', '.join(r['inputs'])}")
-    report(cfg, Path(args.primitives), Path(args.report))
+    report(robot, prims, Path(args.report))
     print(f"derivation report: {args.report}")
+    return 0
 
 
-def _config_and_controller(args):
-    """The robot config and its generated controller (--generated, default generated/<robot>)."""
+def _controller(args):
+    """The generated controller of the config (--generated, default generated/<robot>), checked
+    against the config: a compile-time change is refused with the command that fixes it."""
+    from hicgen.config import load_robot_config
     from hicgen.controller import load_controller
 
     cfg = load_robot_config(args.config)
-    return cfg, load_controller(args.generated or f"generated/{cfg.name}")
+    gen = Path(args.generated) if args.generated else ROOT / "generated" / cfg.name
+    return load_controller(gen, config=cfg.path)
 
 
-def _demo(args) -> None:
+def _demo(args) -> int:
     from hicgen.sim.demo import print_summary, run_demo
 
-    cfg, ctrl = _config_and_controller(args)
+    ctrl = _controller(args)
     seeds = tuple(range(args.seeds))
-    summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render, also_300hz=True)
-    print_summary(summary, Path(args.out))
+    out = Path(args.out) if args.out else ROOT / "out" / "demo"
+    summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=seeds, render=not args.no_render, also_300hz=True,
+                       params=ctrl.config_params())
+    print_summary(summary, out)
+    return 0 if summary["passed"] else 1
 
 
-def _scenarios(args) -> None:
+def _scenarios(args) -> int:
     from hicgen.sim.seed_scenarios import run
 
-    run(*_config_and_controller(args), Path(args.out))
-    print(f"wrote {args.out}/scenarios.json")
+    ctrl = _controller(args)
+    out = Path(args.out) if args.out else ROOT / "out" / "scenarios"
+    rows = run(ctrl.robot.cfg, ctrl, out)
+    print(f"wrote {out}/scenarios.json")
+    return 0 if all(not r.get("gates_failed") or r.get("expected_to_fail") for r in rows) else 1
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hicgen", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("export", help="run the Pinocchio<casadi::SX> exporter")
+    p = sub.add_parser("export", help="run the Pinocchio<casadi::SX> exporter (content-addressed, reused)")
     p.add_argument("--config", required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--exporter", default="build/exporter/hicgen-export")
+    p.add_argument("--exporter", default=str(EXPORTER))
     p.set_defaults(func=_export)
 
     p = sub.add_parser("generate", help="derive the law and generate the C controller")
     p.add_argument("--config", required=True)
-    p.add_argument("--primitives", required=True)
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", default=None, help="output folder (default generated/<robot>)")
+    p.add_argument("--exporter", default=str(EXPORTER))
     p.set_defaults(func=_generate)
 
     p = sub.add_parser("inspect", help="blocks of the derivation and a report checked against the reference")
     p.add_argument("--config", required=True)
-    p.add_argument("--primitives", required=True)
-    p.add_argument("--report", default="out/inspect/derivation.md")
+    p.add_argument("--exporter", default=str(EXPORTER))
+    p.add_argument("--report", default=str(ROOT / "out/inspect/derivation.md"))
     p.set_defaults(func=_inspect)
 
-    p = sub.add_parser("demo", help="the MuJoCo task end to end, headless; writes plots and summary.json")
-    p.add_argument("--config", required=True)
-    p.add_argument("--generated", default=None, help="generated controller folder (default generated/<robot>)")
-    p.add_argument("--out", default="out/demo")
-    p.add_argument("--seeds", type=int, default=5, help="number of sensor-noise seeds")
-    p.add_argument("--no-render", action="store_true")
-    p.set_defaults(func=_demo)
-
-    p = sub.add_parser("scenarios", help="the seed's force-control scenarios and gains, pad vs foam")
-    p.add_argument("--config", required=True)
-    p.add_argument("--generated", default=None)
-    p.add_argument("--out", default="out/scenarios")
-    p.set_defaults(func=_scenarios)
+    for name, func, text in (("demo", _demo, "the MuJoCo task end to end, headless; writes plots and summary.json"),
+                             ("scenarios", _scenarios, "the seed's force-control scenarios and gains, pad vs foam")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("--config", required=True)
+        p.add_argument("--generated", default=None, help="generated controller folder (default generated/<robot>)")
+        p.add_argument("--out", default=None)
+        if name == "demo":
+            p.add_argument("--seeds", type=int, default=5, help="number of sensor-noise seeds")
+            p.add_argument("--no-render", action="store_true")
+        p.set_defaults(func=func)
 
     args = parser.parse_args(argv)
+    from hicgen.controller import ParameterError, ProvenanceError
+    from hicgen.urdf_import import URDFImportError
+
     try:
-        args.func(args)
-    except ConfigError as exc:
+        return args.func(args)
+    except (ConfigError, ProvenanceError, ParameterError, URDFImportError, FileNotFoundError) as exc:
         print(f"hicgen: error: {exc}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,29 +1,57 @@
-"""Load a generated controller: the compiled C library through ctypes (or, for debugging, the
-serialized casadi functions of the same law), numpy in and out.
+"""Load a generated controller: check that it is the one its sources generate, build (or reuse) its
+content-addressed C library, and wrap it with ctypes; or, for debugging, the serialized casadi
+functions of the same law. numpy in and out.
 
-    ctrl = load_controller("generated/lwr4plus")        # compiles build/lwr4plus/lib if needed
+    ctrl = load_controller("generated/lwr4plus")        # refuses a stale or edited folder
     out = ctrl.law.hic_tau(q=..., qd=..., ...)          # the pure law, dict of numpy arrays
-    rt = ctrl.runtime()                                 # the real-time runtime (state, safety)
-    tau, status = rt.step_hic(q, w_meas, ref)
+    rt = ctrl.runtime(ctrl.config_params())             # the real-time runtime with the config's gains
+    tau, status = rt.step_hic(q, w_meas, x_des, F_des=..., s=...)
 
-The library's C API is the real API (see the generated header); this wrapper only marshals arrays.
-Never imports hicgen.symbolic: loading a controller needs no casadi graph.
+The library's C API is the real API (see the generated header); this wrapper is built from the
+runtime spec recorded in the manifest (parameters, reference, diagnostics, status bits), never
+written by hand. Never imports hicgen.symbolic: loading a controller needs no casadi graph.
 """
 
 from __future__ import annotations
 
 import ctypes as ct
+import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
 
-from hicgen.codegen.build import build_library
+from hicgen import runtime_spec
+from hicgen.codegen.build import DEFAULT_OPT, build_library
 
 ROOT = Path(__file__).resolve().parents[1]
 _DBL_P = ct.POINTER(ct.c_double)
+_CTYPES = {"double": ct.c_double, "uint32_t": ct.c_uint32}
 
 
+class ProvenanceError(RuntimeError):
+    """A generated folder does not match its sources, its files or its library; says what and how to fix."""
+
+
+class ParameterError(ValueError):
+    """A runtime parameter is unknown, of the wrong size or out of range; names the parameter."""
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _diff(a, b, where="") -> list[str]:
+    """Dotted paths at which two JSON-like values differ."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b)):
+            out += _diff(a.get(k), b.get(k), f"{where}.{k}" if where else str(k))
+        return out
+    return [] if a == b else [f"{where}: {a!r} -> {b!r}"]
+
+
+# ---------------------------------------------------------------------------------------- the law
 class _Law:
     """The generated functions by name: call with keyword arrays, get a dict of numpy arrays."""
 
@@ -44,6 +72,9 @@ class _Law:
                 raise ValueError(f"{name}: input '{i['name']}' must have {i['rows'] * i['cols']} values, got {a.size}")
             args.append(a)
         return spec, args
+
+    def input_names(self, name: str) -> list[str]:
+        return [i["name"] for i in self.functions[name]["inputs"]]
 
     def __getattr__(self, name):
         if name.startswith("_") or name not in self.__dict__.get("functions", {}):
@@ -97,134 +128,311 @@ class CasadiLaw(_Law):
         return {o["name"]: self._shape(np.array(v).ravel(order="F"), o) for o, v in zip(spec["outputs"], res)}
 
 
+# ---------------------------------------------------------------------------------------- runtime
+def _struct(name: str, fields: list[dict]) -> type[ct.Structure]:
+    return type(name, (ct.Structure,), {"_fields_": [
+        (f["name"], _CTYPES.get(f.get("ctype", "double")) * f["size"] if f["size"] > 1 else
+         _CTYPES.get(f.get("ctype", "double"))) for f in fields]})
+
+
+class Diagnostics(dict):
+    """The runtime's diagnostics record (fields of runtime_spec.DIAGNOSTICS): d.ws_F or d["ws_F"]."""
+
+    __getattr__ = dict.__getitem__
+
+
 class Runtime:
     """One controller instance of the C runtime: init with params, then step per control period."""
 
-    _SIGNATURES = {"init": ct.c_uint32, "set_params": ct.c_uint32, "approach_start": ct.c_uint32,
-                   "step_approach": ct.c_uint32, "step_hic": ct.c_uint32, "clear_faults": None, "diagnostics": None}
+    def __init__(self, ctrl: "Controller", params: dict | None = None, tau_last=None):
+        self.ctrl, self.lib, self.n = ctrl, ctrl.lib, ctrl.n
+        m = ctrl.manifest
+        self._spec = {p["name"]: p for p in m["params"]}
+        self._Params, self._Ref, self._Diag = ctrl._structs
+        self._c = ctrl._runtime_functions
+        self._buf = (ct.c_double * (m["controller_size"] // 8))()
+        self._p = self._Params()
+        self._pv = np.frombuffer(self._p, dtype=float)
+        self._ref = self._Ref()
+        self._refv = np.frombuffer(self._ref, dtype=float)
+        self._ref_slices = self._slices(self._Ref, m["hic_ref"])
+        self._diag = self._Diag()
+        self._tau = np.zeros(self.n)
+        self._tau_p = self._tau.ctypes.data_as(_DBL_P)
+        values = ctrl.default_params()
+        values.update(self._checked(params or {}))
+        self._write_params(values)
+        tau0 = None if tau_last is None else self._vec(tau_last, self.n, "tau_last")
+        self.status = int(self._c["init"](self._buf, ct.byref(self._p),
+                                          None if tau0 is None else tau0.ctypes.data_as(_DBL_P)))
+        if self.status:
+            raise ParameterError(f"{ctrl.prefix}_init refused: {self._bad_param_message()} "
+                                 f"({', '.join(ctrl.decode_status(self.status))})")
 
-    def __init__(self, ctrl: "Controller", params: dict | None = None):
-        self.ctrl, self.lib, P = ctrl, ctrl.lib, ctrl.prefix
-        self.n = ctrl.n
-        self._c = {}
-        for name, restype in self._SIGNATURES.items():
-            f = self.lib[f"{P}_{name}"]
-            f.restype = restype
-            self._c[name] = f
-        self._buf = ct.create_string_buffer(self.lib[f"{P}_sizeof_controller"]())
-        self.params = ctrl.default_params()
-        if params:
-            self.params.update({k: np.asarray(v, dtype=float) for k, v in params.items()})
-        self.status = self.init()
+    # --------------------------------------------------------------------- params
+    @staticmethod
+    def _slices(struct, fields) -> dict[str, slice]:
+        out = {}
+        for f in fields:
+            off = getattr(struct, f["name"]).offset // 8
+            out[f["name"]] = slice(off, off + f["size"])
+        return out
 
-    def _params_array(self) -> np.ndarray:
-        unknown = sorted(set(self.params) - {p["name"] for p in self.ctrl.manifest["params"]})
-        if unknown:
-            raise KeyError(f"unknown controller parameter(s) {unknown}")
-        flat = []
-        for p in self.ctrl.manifest["params"]:
-            v = np.asarray(self.params[p["name"]], dtype=float).reshape(-1)
-            if v.size != p["size"]:
-                raise ValueError(f"parameter '{p['name']}' must have {p['size']} values, got {v.size}")
-            flat.append(v)
-        return np.ascontiguousarray(np.concatenate(flat))
+    def _checked(self, params: dict) -> dict[str, np.ndarray]:
+        """Names and sizes checked here (ParameterError naming the parameter); ranges by the C library."""
+        out = {}
+        for name, v in params.items():
+            if name not in self._spec:
+                raise ParameterError(f"unknown controller parameter {name!r} (known: {', '.join(self._spec)})")
+            a = np.asarray(v, dtype=float).reshape(-1)
+            size = self._spec[name]["size"]
+            if a.size != size:
+                raise ParameterError(f"controller parameter {name!r} must have {size} values, got {a.size}")
+            out[name] = a
+        return out
 
-    def init(self) -> int:
-        """(Re)initialise with self.params; returns the status word (0 = ok)."""
-        self._p = self._params_array()
-        return int(self._c["init"](self._buf, self._p.ctypes.data_as(_DBL_P)))
+    def _write_params(self, values: dict) -> None:
+        for name, spec in self._spec.items():
+            off = getattr(self._Params, name).offset // 8
+            self._pv[off:off + spec["size"]] = values[name]
+
+    def _bad_param_message(self) -> str:
+        idx = ct.c_int(0)
+        name = self._c["bad_param"](ct.byref(self._p), ct.byref(idx))
+        if not name:
+            return "parameters in range"
+        name = name.decode()
+        spec = self._spec.get(name)
+        if spec is None:
+            return f"parameter {name!r} violates a constraint"
+        i = idx.value
+        value = float(self.params_of(self._pv)[name][i])
+        c = next((c for c in runtime_spec.CONSTRAINTS if c.param == name), None)
+        where = f"[{i}]" if spec["size"] > 1 else ""
+        lo, hi = spec["lower"][i], spec["upper"][i]
+        if lo <= value <= hi and c is not None:
+            return f"parameter '{name}{where}' = {value!r} violates a constraint: {c.doc}"
+        return f"parameter '{name}{where}' = {value!r} ({spec['doc']}) is outside [{lo:g}, {hi:g}] {spec['unit']}"
+
+    def params_of(self, flat) -> dict[str, np.ndarray]:
+        out = {}
+        for name, spec in self._spec.items():
+            off = getattr(self._Params, name).offset // 8
+            out[name] = np.array(flat[off:off + spec["size"]])
+        return out
+
+    @property
+    def params(self) -> dict[str, np.ndarray]:
+        """The parameters in use, read back from the library (a re-tare changes theta_ft)."""
+        p = self._Params()
+        self._c["get_params"](self._buf, ct.byref(p))
+        return self.params_of(np.frombuffer(p, dtype=float))
 
     def set_params(self, **changes) -> int:
-        """Change parameters without resetting the runtime's state; returns 0 or HICGEN_BAD_PARAMS."""
-        candidate = {**self.params, **{k: np.asarray(v, dtype=float).reshape(-1) for k, v in changes.items()}}
-        old, self.params = self.params, candidate
-        p = self._params_array()
-        st = int(self._c["set_params"](self._buf, p.ctypes.data_as(_DBL_P)))
+        """Change parameters without resetting the runtime's state. Returns 0; raises ParameterError
+        (nothing changed) naming the first bad parameter."""
+        current = self.params
+        current.update(self._checked(changes))
+        saved = self._pv.copy()
+        self._write_params(current)
+        st = int(self._c["set_params"](self._buf, ct.byref(self._p)))
         if st:
-            self.params = old
-        else:
-            self._p = p
-        return st
+            msg = self._bad_param_message()
+            self._pv[:] = saved
+            raise ParameterError(f"{self.ctrl.prefix}_set_params refused: {msg}")
+        return 0
+
+    # --------------------------------------------------------------------- steps
+    @staticmethod
+    def _vec(v, n, what):
+        a = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1))
+        if a.size != n:
+            raise ValueError(f"{what} must have {n} values, got {a.size}")
+        return a
 
     def approach_start(self, q0, q_f, T: float) -> int:
-        q0, q_f = self._vec(q0, self.n), self._vec(q_f, self.n)
+        q0, q_f = self._vec(q0, self.n, "approach_start: q0"), self._vec(q_f, self.n, "approach_start: q_f")
         return int(self._c["approach_start"](self._buf, q0.ctypes.data_as(_DBL_P), q_f.ctypes.data_as(_DBL_P),
                                               ct.c_double(T)))
 
-    def step_approach(self, q):
-        q, tau = self._vec(q, self.n), np.zeros(self.n)
-        st = self._c["step_approach"](self._buf, q.ctypes.data_as(_DBL_P), tau.ctypes.data_as(_DBL_P))
-        return tau, int(st)
+    def step_approach(self, q, w_meas=None):
+        """(tau, status); w_meas (the raw F/T reading) enables the contact reflexes in this phase."""
+        q = self._vec(q, self.n, "step_approach: q")
+        w = None if w_meas is None else self._vec(w_meas, 6, "step_approach: w_meas")
+        st = self._c["step_approach"](self._buf, q.ctypes.data_as(_DBL_P),
+                                      None if w is None else w.ctypes.data_as(_DBL_P), self._tau_p)
+        return self._tau.copy(), int(st)
 
     def step_hic(self, q, w_meas, x_des, xd_des=None, xdd_des=None, F_des=None, s=None):
-        """One HIC step; ref fields default to zero. Returns (tau, status)."""
-        z6, z3 = np.zeros(6), np.zeros(3)
-        ref = np.concatenate([self._vec(x_des, 6), self._vec(z6 if xd_des is None else xd_des, 6),
-                              self._vec(z6 if xdd_des is None else xdd_des, 6), self._vec(z3 if F_des is None else F_des, 3),
-                              self._vec(z3 if s is None else s, 3)])
-        q, w, tau = self._vec(q, self.n), self._vec(w_meas, 6), np.zeros(self.n)
-        st = self._c["step_hic"](self._buf, q.ctypes.data_as(_DBL_P), w.ctypes.data_as(_DBL_P),
-                                  ref.ctypes.data_as(_DBL_P), tau.ctypes.data_as(_DBL_P))
-        return tau, int(st)
+        """One HIC step; omitted reference fields are zero. Returns (tau, status)."""
+        r, sl = self._refv, self._ref_slices
+        r[:] = 0.0
+        r[sl["x_des"]] = self._vec(x_des, 6, "step_hic: x_des")
+        for name, v in (("xd_des", xd_des), ("xdd_des", xdd_des), ("F_des", F_des), ("s", s)):
+            if v is not None:
+                r[sl[name]] = self._vec(v, sl[name].stop - sl[name].start, f"step_hic: {name}")
+        q = self._vec(q, self.n, "step_hic: q")
+        w = self._vec(w_meas, 6, "step_hic: w_meas")
+        st = self._c["step_hic"](self._buf, q.ctypes.data_as(_DBL_P), w.ctypes.data_as(_DBL_P), ct.byref(self._ref),
+                                  self._tau_p)
+        return self._tau.copy(), int(st)
 
-    def clear_faults(self) -> None:
-        self._c["clear_faults"](self._buf)
+    def tare_start(self, samples: int) -> int:
+        return int(self._c["tare_start"](self._buf, ct.c_uint32(int(samples))))
 
-    def diagnostics(self) -> dict:
-        out = np.zeros(6 * 4 + 3 + 3 + 3 + self.n + 2)
-        self._c["diagnostics"](self._buf, out.ctypes.data_as(_DBL_P))
-        keys = [("w_S", 6), ("x", 6), ("xd", 6), ("a_cmd", 6), ("ws_F", 3), ("pivot_min", 1), ("cos_theta", 1),
-                ("cos_theta_L5", 1), ("s", 3), ("qd", self.n), ("status", 1), ("latched", 1)]
-        d, i = {}, 0
-        for k, size in keys:
-            d[k] = out[i:i + size].copy() if size > 1 else float(out[i])
-            i += size
-        d["status"], d["latched"] = int(d["status"]), int(d["latched"])
-        return d
+    def clear_faults(self) -> int:
+        """End the reaction; returns the faults that were latched."""
+        return int(self._c["clear_faults"](self._buf))
 
-    @staticmethod
-    def _vec(v, n):
-        a = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1))
-        if a.size != n:
-            raise ValueError(f"expected {n} values, got {a.size}")
-        return a
+    def diagnostics(self) -> Diagnostics:
+        self._c["get_diagnostics"](self._buf, ct.byref(self._diag))
+        out = Diagnostics()
+        for name, ctype in self._Diag._fields_:
+            v = getattr(self._diag, name)
+            out[name] = np.array(v[:]) if isinstance(v, ct.Array) else (int(v) if ctype is ct.c_uint32 else float(v))
+        return out
 
 
+# ---------------------------------------------------------------------------------------- folder
 class Controller:
     """A generated controller folder: its manifest, the law and a factory of runtimes."""
 
-    def __init__(self, gen_dir: Path, backend: str = "c", lib_dir: Path | None = None, opt=("-O2",)):
+    def __init__(self, gen_dir: Path, backend: str = "c", opt=DEFAULT_OPT, config=None, check_sources: bool = True,
+                 build: Path | None = None):
         self.gen_dir = Path(gen_dir).resolve()
         manifest_path = self.gen_dir / "manifest.json"
         if not manifest_path.is_file():
             raise FileNotFoundError(f"{manifest_path}: not a generated controller folder (run `make generate`)")
-        self.manifest = json.loads(manifest_path.read_text())
-        self.prefix, self.n = self.manifest["prefix"], self.manifest["n"]
-        self.status_bits = self.manifest["status_bits"]
+        self.manifest = m = json.loads(manifest_path.read_text())
+        self.prefix, self.n = m["prefix"], m["n"]
+        self.status_bits = {b["name"]: b["bit"] for b in m["status_bits"]}
+        self.fault_mask = m["fault_mask"]
+        self.provenance: dict = {"folder": str(self.gen_dir), "build_id": m.get("build_id")}
+        self._check_files()
+        self.config_path = self._config_path(config)
+        self.robot = None
+        if check_sources:
+            self._check_sources()
         self.lib = None
         if backend == "c":
-            lib_dir = Path(lib_dir) if lib_dir else ROOT / "build" / self.manifest["robot"] / "lib"
-            so = build_library(self.gen_dir, lib_dir, f"hicgen_{self.prefix}", tuple(opt))
+            so = build_library(self.gen_dir, f"hicgen_{self.prefix}", tuple(opt), build=build)
             self.lib = ct.CDLL(str(so))
-            self.law = CLaw(self.manifest, self.lib)
+            self.provenance["library"] = str(so)
+            self._check_library()
+            self._structs = (_struct("Params", m["params"]), _struct("HicRef", m["hic_ref"]),
+                             _struct("Diagnostics", m["diagnostics"]))
+            self._runtime_functions = self._bind_runtime()
+            self.law = CLaw(m, self.lib)
         elif backend == "casadi":
-            self.law = CasadiLaw(self.manifest, self.gen_dir)
+            self.law = CasadiLaw(m, self.gen_dir)
         else:
             raise ValueError(f"backend must be 'c' or 'casadi', got {backend!r}")
 
-    def default_params(self) -> dict:
-        return {p["name"]: np.array(p["default"]) if p["size"] > 1 else np.array([p["default"][0]])
-                for p in self.manifest["params"]}
+    # --------------------------------------------------------------------- provenance
+    def _fix(self) -> str:
+        cfg = self.manifest["inputs"].get("config_path") or f"hicgen/robots/{self.manifest['robot']}/robot.toml"
+        return f"run `make generate ROBOT={self.manifest['robot']} CONFIG={cfg}` (or hicgen generate --config ...)"
 
-    def runtime(self, params: dict | None = None) -> Runtime:
+    def _check_files(self) -> None:
+        if self.manifest.get("abi_version") != runtime_spec.ABI_VERSION:
+            raise ProvenanceError(f"{self.gen_dir}: generated for runtime ABI {self.manifest.get('abi_version')}, "
+                                  f"this hicgen has ABI {runtime_spec.ABI_VERSION}; {self._fix()}")
+        files = self.manifest.get("files", {})
+        for rel, digest in files.items():
+            p = self.gen_dir / rel
+            if not p.is_file():
+                raise ProvenanceError(f"{p}: listed in the manifest but missing; {self._fix()}")
+            if _sha256(p) != digest:
+                raise ProvenanceError(f"{p}: differs from what was generated (edited by hand?); {self._fix()}")
+        extra = sorted(str(p.relative_to(self.gen_dir)) for p in self.gen_dir.glob("*.[ch]") if
+                       str(p.relative_to(self.gen_dir)) not in files)
+        if extra:
+            raise ProvenanceError(f"{self.gen_dir}: source files not in the manifest: {', '.join(extra)}; {self._fix()}")
+
+    def _config_path(self, config) -> Path | None:
+        if config is not None:
+            return Path(config).resolve()
+        rec = self.manifest["inputs"].get("config_path")
+        if rec is None:
+            return None
+        p = Path(rec)
+        return p if p.is_absolute() else ROOT / p
+
+    def _check_sources(self) -> None:
+        """The recorded compile-time inputs against the config, URDF and hicgen sources as they are now."""
+        from hicgen.codegen.generate import source_hashes
+        from hicgen.robot import Robot
+
+        rec = self.manifest["inputs"]
+        changed = [f"hicgen/{k}" for k, v in sorted(source_hashes().items()) if rec["sources"].get(k) != v]
+        changed += [f"hicgen/{k} (removed)" for k in sorted(set(rec["sources"]) - set(source_hashes()))]
+        if changed:
+            raise ProvenanceError(f"{self.gen_dir}: the code generator changed since it was generated "
+                                  f"({', '.join(changed)}); {self._fix()}")
+        if self.config_path is None or not self.config_path.is_file():
+            self.provenance["sources"] = f"not checked: config {self.config_path} not found"
+            return
+        robot = Robot.load(self.config_path)
+        diffs = _diff(rec["compile_time"], robot.cfg.compile_time())
+        if diffs:
+            raise ProvenanceError(f"{self.config_path}: compile-time field(s) changed since {self.gen_dir} was "
+                                  f"generated: {'; '.join(diffs)}; {self._fix()}")
+        if _sha256(robot.cfg.urdf) != rec["urdf_sha256"]:
+            raise ProvenanceError(f"{robot.cfg.urdf}: the URDF changed since {self.gen_dir} was generated; "
+                                  f"{self._fix()}")
+        if robot.model_hash() != rec["model_sha256"]:
+            raise ProvenanceError(f"{self.config_path}: the imported model changed since {self.gen_dir} was "
+                                  f"generated; {self._fix()}")
+        self.robot = robot
+        self.provenance["sources"] = f"checked against {self.config_path}"
+
+    def _check_library(self) -> None:
+        P, lib = self.prefix, self.lib
+        build_id, abi, size = (getattr(lib, f"{P}_{n}") for n in ("build_id", "abi_version", "sizeof_controller"))
+        build_id.restype, abi.restype, size.restype = ct.c_char_p, ct.c_uint32, ct.c_size_t
+        got = build_id().decode()
+        if got != self.manifest["build_id"] or abi() != self.manifest["abi_version"]:
+            raise ProvenanceError(f"{self.provenance['library']}: build id {got} is not the manifest's "
+                                  f"{self.manifest['build_id']}; {self._fix()}")
+        if size() != self.manifest["controller_size"]:
+            raise ProvenanceError(f"{self.provenance['library']}: controller size differs from the manifest")
+
+    def _bind_runtime(self) -> dict:
+        P, lib, c = self.prefix, self.lib, {}
+        sig = {"init": ct.c_uint32, "set_params": ct.c_uint32, "approach_start": ct.c_uint32,
+               "step_approach": ct.c_uint32, "step_hic": ct.c_uint32, "tare_start": ct.c_uint32,
+               "clear_faults": ct.c_uint32, "get_diagnostics": None, "get_params": None, "bad_param": ct.c_char_p}
+        for name, restype in sig.items():
+            f = getattr(lib, f"{P}_{name}")
+            f.restype = restype
+            c[name] = f
+        return c
+
+    # --------------------------------------------------------------------- params, runtimes
+    def default_params(self) -> dict[str, np.ndarray]:
+        """The parameters recorded at generation (the config's values then)."""
+        return {p["name"]: np.array(p["default"], dtype=float) for p in self.manifest["params"]}
+
+    def config_params(self) -> dict[str, np.ndarray]:
+        """The runtime parameters of the config as it is now ([controller] is read at run time)."""
+        if self.robot is None:
+            if self.config_path is None or not self.config_path.is_file():
+                raise FileNotFoundError(f"{self.gen_dir}: its config {self.config_path} is not available")
+            from hicgen.robot import Robot
+
+            self.robot = Robot.load(self.config_path)
+        return {k: np.array(v) for k, v in self.robot.params.items()}
+
+    def runtime(self, params: dict | None = None, tau_last=None) -> Runtime:
         if self.lib is None:
             raise RuntimeError("the runtime needs the compiled library (backend='c')")
-        return Runtime(self, params)
+        return Runtime(self, params, tau_last)
 
     def decode_status(self, status: int) -> list[str]:
         return [name for name, bit in sorted(self.status_bits.items(), key=lambda kv: kv[1]) if status & (1 << bit)]
 
 
 def load_controller(gen_dir, backend: str = "c", **kwargs) -> Controller:
-    """The generated controller in gen_dir, through its compiled library (backend 'c') or casadi."""
+    """The generated controller in gen_dir, through its compiled library (backend 'c') or casadi;
+    refuses (ProvenanceError) a folder whose files, sources or library do not match its manifest."""
     return Controller(Path(gen_dir), backend, **kwargs)

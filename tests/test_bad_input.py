@@ -8,7 +8,7 @@ import pytest
 
 from conftest import CONFIG, EXPORTER, ROOT
 from hicgen.config import ConfigError, load_robot_config
-from hicgen.model import load_model
+from hicgen.robot import Robot
 
 URDF = CONFIG.parent / "lwr4plus.urdf"
 
@@ -20,8 +20,8 @@ def write_config(tmp_path, text_edit):
     return path
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "hicgen.cli", *args], capture_output=True, text=True, cwd=ROOT)
+def run_cli(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "hicgen.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
 def test_exporter_rejects_unknown_frame(tmp_path):
@@ -42,54 +42,103 @@ def test_exporter_rejects_malformed_urdf(tmp_path):
     assert list(out.iterdir()) == []
 
 
-def test_cli_export_names_the_config_field_of_a_missing_frame(tmp_path):
+def test_cli_generate_names_the_config_field_of_a_missing_frame(tmp_path):
     cfg_path = write_config(tmp_path, lambda t: t.replace('sensor = "ft_sensor_tool"', 'sensor = "ft_sensr"'))
-    out = tmp_path / "prims"
-    proc = run_cli("export", "--config", str(cfg_path), "--out", str(out), "--exporter", str(EXPORTER))
-    assert proc.returncode == 2
+    out = tmp_path / "gen"
+    proc = run_cli("generate", "--config", str(cfg_path), "--out", str(out))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "frames.sensor" in proc.stderr and "'ft_sensr' not found" in proc.stderr and str(cfg_path) in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists()
 
 
-@pytest.mark.parametrize(
-    "edit, field",
-    [
-        (lambda t: t.replace("gravity_compensated_by_robot = true", 'gravity_compensated_by_robot = "yes"'),
-         "robot.gravity_compensated_by_robot"),
-        (lambda t: t.replace('euler = "ZYX"', 'euler = "ZYZ"'), "robot.euler"),
-        (lambda t: t.replace("position = [0.55, 0.0, 0.05]", "position = [0.55, 0.0]"), "frames.ws.position"),
-        (lambda t: t.replace("176.0, 176.0", "-176.0, 176.0"), "robot.torque_limits"),
-        (lambda t: t.replace('urdf = "lwr4plus.urdf"', 'urdf = "missing.urdf"'), "robot.urdf"),
-        (lambda t: t.replace("[frames.ws]", "[frames.table]"), "frames.ws"),
-        (lambda t: t + "\n[broken", "not valid TOML"),
-        (lambda t: t.replace("approach_K_d = [30.0,", "approach_K_d = [30.0, 30.0,"), "controller.approach_K_d"),
-        (lambda t: t.replace("velocity_alpha = 0.2", "velocity_alpha = 0.0"), "controller.velocity_alpha"),
-        (lambda t: t.replace("dt = 0.001", "dt = -0.001"), "controller.dt"),
-        (lambda t: t.replace("s_rate = 2.0", "s_rate = 2.0\ngain = 1.0"), "unknown field(s) in [controller]: gain"),
-    ],
-)
-def test_config_errors_name_file_and_field(tmp_path, edit, field):
+REPLACE = [
+    ("gravity_compensated_by_robot = true", 'gravity_compensated_by_robot = "yes"', "robot.gravity_compensated_by_robot"),
+    ('euler = "ZYX"', 'euler = "ZYZ"', "robot.euler"),
+    ("position = [0.55, 0.0, 0.05]", "position = [0.55, 0.0]", "frames.ws.position"),
+    ("176.0, 176.0", "-176.0, 176.0", "robot.torque_limits"),
+    ('urdf = "lwr4plus.urdf"', 'urdf = "missing.urdf"', "robot.urdf"),
+    ("[frames.ws]", "[frames.table]", "frames.ws"),
+    ("velocity_cutoff_hz = 80.0", "velocity_cutoff_hz = 0.0", "controller.velocity_cutoff_hz"),
+    ("velocity_cutoff_hz = 80.0", "velocity_cutoff_hz = 400.0", "controller.velocity_cutoff_hz"),  # > 0.3 rate
+    ("dt = 0.001", "dt = -0.001", "controller.dt"),
+    ("dt = 0.001", "dt = 1e-310", "controller.dt"),
+    ("s_rate = 2.0", "s_rate = 2.0\ngain = 1.0", "unknown field(s) in [controller]: gain"),
+    ("q_home = [", "q_hom = [", "unknown field(s) in [robot]: q_hom"),
+    ("[null_space]", "[null_space]\nweight = 2", "unknown field(s) in [null_space]: weight"),
+    ("[frames.ws]", "[frames.ws]\nyaw = 1.0", "unknown field(s) in [frames.ws]: yaw"),
+    ("null_k_att = 3.0", "null_k_att = -3.0", "controller.null_k_att"),
+    ("null_k_d = 10.0", "null_k_d = 10.0\nnull_K = 2.0", "controller.null_K"),  # the posture task's gain
+    ("tau_rate_max = 1000.0", "tau_rate_max = 1e-300", "controller.tau_rate_max"),
+    ("safe_damping = 20.0", "safe_damping = 0.0", "controller.safe_damping"),
+    ("K = [1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0]", "K = [1200.0, 1200.0]", "controller.K"),
+    ("ft_range = [290.0, 290.0, 580.0, 10.0, 10.0, 10.0]", "ft_range = [290.0, 1e300, 580.0, 10.0, 10.0, 10.0]",
+     "controller.ft_range"),
+    ('name = "lwr4plus"', 'name = "lwr-4"', "robot.name"),
+    ('name = "lwr4plus"', 'name = "int"', "robot.name"),
+    ("[null_space]", "[nullspace]", "unknown field(s) in the top level: nullspace"),
+]
+
+
+@pytest.mark.parametrize("old, new, field", REPLACE, ids=[r[2] for r in REPLACE])
+def test_config_errors_name_file_and_field(tmp_path, old, new, field):
     """Each malformed field is reported with the file's path and the field's dotted name."""
-    path = write_config(tmp_path, edit)
+    text = CONFIG.read_text()
+    assert old in text, old
+    path = write_config(tmp_path, lambda t: t.replace(old, new, 1))
     with pytest.raises(ConfigError) as info:
+        Robot.load(path)
+    assert str(path) in str(info.value) and field in str(info.value), str(info.value)
+
+
+def test_not_valid_toml_names_the_file(tmp_path):
+    path = write_config(tmp_path, lambda t: t + "\n[broken")
+    with pytest.raises(ConfigError, match="not valid TOML") as info:
         load_robot_config(path)
-    assert str(path) in str(info.value) and field in str(info.value)
+    assert str(path) in str(info.value)
 
 
 def drop_last_joint(text):
-    """A config self-consistent for 6 joints (torque limits and approach gains), for a 7-joint URDF."""
-    text = text.replace("38.0, 38.0]", "38.0]")
-    text = text.replace("-0.74, 0.0]", "-0.74]")  # q_home
-    return text.replace("700.0, 700.0]", "700.0]").replace("30.0, 30.0]", "30.0]")
+    return text.replace("38.0, 38.0]", "38.0]")
 
 
-def test_torque_limit_count_must_match_the_model(tmp_path):
+def test_a_length_error_blames_the_wrong_field(tmp_path):
+    """A missing torque limit is blamed on robot.torque_limits, with the joint count and names."""
     path = write_config(tmp_path, drop_last_joint)
-    with pytest.raises(ConfigError, match=r"robot\.torque_limits.*6 entries.*7 joints"):
-        load_model(load_robot_config(path))
+    with pytest.raises(ConfigError, match=r"robot\.torque_limits' must have 7 numbers \(one per joint: a1, .*a6\), got 6"):
+        Robot.load(path)
+    path = write_config(tmp_path, lambda t: t.replace("approach_K_p = 700.0", "approach_K_p = [700.0, 700.0]"))
+    with pytest.raises(ConfigError, match=r"controller\.approach_K_p' must have 7 numbers"):
+        Robot.load(path)
+
+
+def test_a_joint_where_a_link_is_needed_is_an_error(tmp_path):
+    path = write_config(tmp_path, lambda t: t.replace('position_frame = "lwr_link_4"', 'position_frame = "a3"'))
+    with pytest.raises(ConfigError, match=r"null_space\.position_frame': 'a3' is a joint"):
+        Robot.load(path)
 
 
 def test_base_frame_must_be_the_urdf_root(tmp_path):
     path = write_config(tmp_path, lambda t: t.replace('base = "lwr_base"', 'base = "lwr_link_1"'))
     with pytest.raises(ConfigError, match=r"frames\.base.*root link"):
-        load_model(load_robot_config(path))
+        Robot.load(path)
+
+
+def test_cli_errors_are_one_line_for_every_command(tmp_path):
+    path = write_config(tmp_path, lambda t: t.replace("q_home = [", "q_hom = ["))
+    for cmd in ("generate", "export", "demo", "scenarios", "inspect"):
+        proc = run_cli(cmd, "--config", str(path), cwd=tmp_path)
+        assert proc.returncode == 2, (cmd, proc.stderr)
+        assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert "q_hom" in proc.stderr and str(path) in proc.stderr
+
+
+def test_default_paths_are_relative_to_the_repository(tmp_path, monkeypatch):
+    """From another directory, `hicgen demo --config ...` loads the repository's generated/<robot>."""
+    import argparse
+
+    from hicgen import cli
+
+    monkeypatch.chdir(tmp_path)
+    ctrl = cli._controller(argparse.Namespace(config=str(CONFIG), generated=None))
+    assert ctrl.gen_dir == ROOT / "generated/lwr4plus"

@@ -3,13 +3,12 @@
 import numpy as np
 import pytest
 
-from conftest import ROOT, random_q, rel_err
+from conftest import GEN, null_inputs, random_q, rel_err
 from hicgen import load_controller
 from hicgen.reference import ReferenceLaw
 
 N_STATES = 600
 TOL = 1e-10
-GEN = ROOT / "generated/lwr4plus"
 
 
 @pytest.fixture(scope="module")
@@ -18,19 +17,21 @@ def ctrl():
 
 
 @pytest.fixture(scope="module")
-def ref(cfg, ctrl):
-    return ReferenceLaw(cfg, gravity_in_law=ctrl.manifest["gravity_in_law"])
+def ref(robot, ctrl):
+    return ReferenceLaw(robot, gravity_in_law=ctrl.manifest["gravity_in_law"])
 
 
-def random_hic_inputs(model, rng, cos_theta=None):
+def random_hic_inputs(model, rng, cos_theta=None, null_task="elbow"):
+    """Random law inputs; pivot_bound either tiny (the exact law) or huge (the damped law everywhere)."""
     n = model.nv
     kw = dict(
         q=random_q(model, rng), qd=rng.normal(0, 1.0, n), w_S=rng.normal(0, 10.0, 6),
         x_des=np.r_[rng.uniform(-0.5, 0.5, 3), rng.uniform(-3.0, 3.0, 3)], xd_des=rng.normal(0, 0.5, 6),
         xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
         K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3), K_f=rng.uniform(0, 5, 3),
-        B_f=rng.uniform(0, 60, 3), null_gains=np.r_[rng.uniform(0, 5, 3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)],
-        mu=float(rng.choice([0.0, 0.0, rng.uniform(0, 1e-2)])), cos_min=float(rng.uniform(0.01, 0.2)),
+        B_f=rng.uniform(0, 60, 3), **null_inputs(null_task, n, rng),
+        pivot_bound=float(rng.choice([1e-12, 1e-12, 1e3])), mu_fallback=float(rng.uniform(1e-6, 1e-2)),
+        cos_min=float(rng.uniform(0.01, 0.2)),
     )
     if cos_theta is not None:  # put the Euler guard right at its bound: active or just inactive
         kw["cos_min"] = float(np.clip(cos_theta * rng.choice([0.9, 0.999, 1.001, 1.1]), 1e-3, 0.999))
@@ -52,7 +53,7 @@ def test_hic_tau_equals_reference_over_random_states(model, ctrl, ref):
         if cond > 1e7:
             n_ill += 1
             continue
-        for key in ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_L5"):
+        for key in ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_null"):
             worst[key] = max(worst.get(key, 0.0), rel_err(out[key], exp[key]))
     print(f"\nworst relative errors {worst}; ill-conditioned states {n_ill}; worst err/(cond eps) {worst_scaled:.3f}")
     assert n_ill < N_STATES // 20
@@ -75,8 +76,11 @@ def test_ft_wrench_and_forward_kinematics_equal_reference(model, ctrl, ref):
         q, w_meas, theta = random_q(model, rng), rng.normal(0, 10, 6), rng.normal(0, 1, 10)
         assert rel_err(ctrl.law.ft_wrench(q=q, w_meas=w_meas, theta=theta)["w_S"], ref.ft_wrench(q, w_meas, theta)) < TOL
         fk, fk_ref = ctrl.law.forward_kinematics(q=q), ref.forward_kinematics(q)
-        for key in ("x", "b_p_E", "b_p_L4"):
+        for key in ("x", "b_p_E"):
             assert rel_err(fk[key], fk_ref[key]) < TOL
+        g, g_ref = ctrl.law.ft_gravity(q=q), ref.ft_gravity(q)
+        for key in ("b_R_S", "s_g"):
+            assert rel_err(g[key], g_ref[key]) < TOL
 
 
 def test_casadi_backend_gives_the_same_law(model, ctrl):
@@ -87,23 +91,26 @@ def test_casadi_backend_gives_the_same_law(model, ctrl):
         assert rel_err(ctrl.law.hic_tau(**kw)["tau"], debug.law.hic_tau(**kw)["tau"]) < 1e-13
 
 
-def generate_variant(cfg, primitives_dir, tmp_path, edit):
-    """A config variant, generated and compiled in tmp_path: (config, controller)."""
+def generate_variant(cfg, tmp_path, edit):
+    """A config variant, generated and compiled in tmp_path: (robot, controller)."""
     import shutil
 
+    from conftest import EXPORTER
+    from hicgen.artifacts import ensure_primitives
     from hicgen.codegen.generate import generate
-    from hicgen.config import load_robot_config
+    from hicgen.robot import Robot
 
     shutil.copy(cfg.urdf, tmp_path / cfg.urdf.name)
     (tmp_path / "robot.toml").write_text(edit(cfg.path.read_text()))
-    variant = load_robot_config(tmp_path / "robot.toml")
-    generate(variant, primitives_dir, tmp_path / "gen")
-    return variant, load_controller(tmp_path / "gen", lib_dir=tmp_path / "lib")
+    variant = Robot.load(tmp_path / "robot.toml")
+    prims, key = ensure_primitives(variant, EXPORTER)
+    generate(variant, prims, tmp_path / "gen", key)
+    return variant, load_controller(tmp_path / "gen")
 
 
-def test_tilted_and_shifted_table_equals_reference(cfg, model, primitives_dir, tmp_path):
+def test_tilted_and_shifted_table_equals_reference(cfg, model, tmp_path):
     """The configured table is level: a rotated, shifted ws catches any ws_R_b / b_R_ws mix-up."""
-    cfg_t, ctrl_t = generate_variant(cfg, primitives_dir, tmp_path, lambda t: t.replace(
+    cfg_t, ctrl_t = generate_variant(cfg, tmp_path, lambda t: t.replace(
         "position = [0.55, 0.0, 0.05]", "position = [0.45, -0.1, 0.12]").replace(
         "rpy = [0.0, 0.0, 0.0]", "rpy = [0.15, -0.25, 0.8]"))
     ref_t = ReferenceLaw(cfg_t, gravity_in_law=False)
@@ -121,9 +128,9 @@ def test_tilted_and_shifted_table_equals_reference(cfg, model, primitives_dir, t
     assert checked > 100
 
 
-def test_gravity_in_law_variant_equals_reference(cfg, model, primitives_dir, tmp_path):
+def test_gravity_in_law_variant_equals_reference(cfg, model, tmp_path):
     """The config's switch: a robot that does not compensate gravity gets G(q) in the generated law."""
-    cfg_g, ctrl_g = generate_variant(cfg, primitives_dir, tmp_path, lambda t: t.replace(
+    cfg_g, ctrl_g = generate_variant(cfg, tmp_path, lambda t: t.replace(
         "gravity_compensated_by_robot = true", "gravity_compensated_by_robot = false"))
     assert ctrl_g.manifest["gravity_in_law"]
     ref_g = ReferenceLaw(cfg_g, gravity_in_law=True)

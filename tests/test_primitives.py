@@ -6,7 +6,6 @@ import pinocchio as pin
 import pytest
 
 from conftest import random_q, rel_err
-from hicgen.model import load_arm_model
 
 N_STATES = 60
 TOL = 1e-12
@@ -23,8 +22,8 @@ def states(model):
 
 
 @pytest.fixture(scope="module")
-def arm_model(cfg):
-    return load_arm_model(cfg)
+def arm_model(robot):
+    return robot.arm_model
 
 
 @pytest.fixture(scope="module", params=["whole", "arm"])
@@ -69,9 +68,10 @@ def test_coriolis_and_gravity_equal_rnea(variant, model, primitives_dir, states)
         assert rel_err(np.array(C_qdot(q, v)).ravel(), c_ref) < TOL
 
 
-@pytest.mark.parametrize("field", ["sensor", "end_effector", "null_space_position", "null_space_attitude"])
-def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_dir, states, field):
-    frame = getattr(cfg.frames, field)
+@pytest.mark.parametrize("frame_index", range(4))
+def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_dir, states, frame_index):
+    """Every exported frame: S, E and the null-space frames."""
+    frame = cfg.exported_frames()[frame_index]
     fid = model.getFrameId(frame)
     pose, J, Jdot_qdot = (load(primitives_dir, f"{k}_{frame}") for k in ("pose", "J", "Jdot_qdot"))
     data = model.createData()
@@ -100,7 +100,7 @@ def test_drift_equals_finite_difference_of_jacobian(cfg, primitives_dir, model, 
         assert rel_err(np.array(Jdot_qdot(q, v)).ravel(), fd) < 1e-7
 
 
-def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(cfg, model, arm_model):
+def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(robot, cfg, model, arm_model):
     """Newton-Euler split at S: rnea_whole(q, v, a) = rnea_arm(q, v, a) + J_S^T W, W the wrench that moves
     the payload past S (its spatial inertia about S times S's acceleration, plus the velocity and gravity
     terms). That is what the F/T sensor measures besides the contact, so the HIC law uses the arm's M, C."""
@@ -112,7 +112,6 @@ def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(cfg, model, arm_m
     assert abs(payload_mass - 0.818) < 1e-12  # the hand of the reference setup
     # the payload's spatial inertia about S, in S axes: from the URDF, as Pinocchio reads it
     import xml.etree.ElementTree as ET
-    from hicgen.model import payload_links
 
     link = {l.get("name"): l for l in ET.parse(cfg.urdf).getroot().iter("link")}[cfg.frames.sensor]
     inertial = link.find("inertial")
@@ -121,7 +120,7 @@ def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(cfg, model, arm_m
     Ic = np.array([[float(I.get("ixx")), float(I.get("ixy")), float(I.get("ixz"))],
                    [float(I.get("ixy")), float(I.get("iyy")), float(I.get("iyz"))],
                    [float(I.get("ixz")), float(I.get("iyz")), float(I.get("izz"))]])
-    assert payload_links(cfg)[1:] == ["contact_point"]  # the only other payload link is massless
+    assert robot.payload_links[1:] == ["contact_point"]  # the only other payload link is massless
     Y = pin.Inertia(float(inertial.find("mass").get("value")), com, Ic)
     for _ in range(20):
         q, v, a = random_q(model, rng), rng.normal(0, 1, model.nv), rng.normal(0, 1, model.nv)

@@ -14,8 +14,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hicgen.config import load_robot_config
+from hicgen.config import Pose
 from hicgen.reference import ReferenceLaw, ft_estimate, ldlt_unpivoted
+from hicgen.robot import Robot
 
 CONFIG = Path(__file__).resolve().parents[1] / "hicgen/robots/lwr4plus/robot.toml"
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -23,21 +24,24 @@ N_STATES = 60
 COS_MIN = 0.05
 
 
-def _tilted_cfg(cfg):
+def _tilted(robot):
     """The same robot with a rotated, shifted table: makes every ws_R_b mistake visible."""
-    frames = dataclasses.replace(cfg.frames, b_p_ws=(0.4, -0.2, 0.1), b_rpy_ws=(0.15, -0.25, 0.8))
-    return dataclasses.replace(cfg, frames=frames)
+    frames = dataclasses.replace(robot.cfg.frames, ws=Pose((0.4, -0.2, 0.1), (0.15, -0.25, 0.8)))
+    return Robot(dataclasses.replace(robot.cfg, frames=frames))
 
 
 @pytest.fixture(scope="module", params=["config", "tilted_ws"])
 def ref(request):
-    cfg = load_robot_config(CONFIG)
-    return ReferenceLaw(cfg if request.param == "config" else _tilted_cfg(cfg))
+    robot = Robot.load(CONFIG)
+    return ReferenceLaw(robot if request.param == "config" else _tilted(robot))
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["G_by_robot", "G_in_law"])
 def ref_g(request):
-    return ReferenceLaw(_tilted_cfg(load_robot_config(CONFIG)), gravity_in_law=request.param)
+    return ReferenceLaw(_tilted(Robot.load(CONFIG)), gravity_in_law=request.param)
+
+
+NULL_OFF = dict(null_k_z=0.0, null_k_att=0.0, null_k_d=0.0)
 
 
 def report(name, value):
@@ -136,8 +140,8 @@ def random_inputs(ref, rng, q=None):
         c=rng.uniform(0, 1, 3),
         K_f=rng.uniform(0.5, 5, 3),
         B_f=rng.uniform(5, 50, 3),
-        null_gains=np.r_[rng.uniform(5, 50), rng.uniform(1, 20), rng.uniform(0.5, 5), rng.uniform(0.05, 0.3),
-                          rng.uniform(-np.pi, np.pi)],
+        null_k_z=rng.uniform(5, 50), null_k_att=rng.uniform(1, 20), null_k_d=rng.uniform(0.5, 5),
+        null_z_offset=rng.uniform(0.05, 0.3), null_phi_des=rng.uniform(-np.pi, np.pi),
         mu=0.0,
         cos_min=COS_MIN,
     )
@@ -175,7 +179,7 @@ def worst_xdd_error(ref, seed):
     err = 0.0
     for _ in range(N_STATES):
         inp = random_inputs(ref, rng)
-        out = ref.hic_tau(**inp)
+        out = ref.law(**inp)
         qdd = plant_qdd(ref, inp["q"], inp["qd"], out["tau"], inp["w_S"])
         err = max(err, rel_xdd(measured_xdd(ref, inp["q"], inp["qd"], qdd), out, qdd))
     return err
@@ -197,7 +201,7 @@ def test_hic_torque_fails_without_the_drift_term(ref):
     # The property is not vacuous: dropping Lambda_A Jdot_A qd (or w_S) breaks x'' = a_cmd.
     rng = np.random.default_rng(4)
     inp = random_inputs(ref, rng)
-    out = ref.hic_tau(**inp)
+    out = ref.law(**inp)
     tau_bad = out["tau"] + out["b_J_S"].T @ (out["Lambda_A"] @ out["Jdot_A_qdot"])
     qdd = plant_qdd(ref, inp["q"], inp["qd"], tau_bad, inp["w_S"])
     assert rel(measured_xdd(ref, inp["q"], inp["qd"], qdd), out["a_cmd"]) > 1e-3
@@ -211,7 +215,7 @@ def test_operational_state_and_jacobians_by_finite_differences(ref):
     h, err_v, err_a = 1e-5, 0.0, 0.0
     for _ in range(20):
         inp = random_inputs(ref, rng)
-        out = ref.hic_tau(**inp)
+        out = ref.law(**inp)
         q, qd = inp["q"], inp["qd"]
         xp, x0, xm = (ref.forward_kinematics(q + t * qd)["x"] for t in (h, 0.0, -h))
         assert np.array_equal(x0, out["x"])
@@ -232,8 +236,8 @@ def test_null_space_torque_does_not_accelerate_the_hand(ref):
     for _ in range(N_STATES):
         inp = random_inputs(ref, rng)
         q, qd = inp["q"], inp["qd"]
-        out = ref.hic_tau(**inp)
-        tau_N = out["tau"] - ref.hic_tau(**{**inp, "null_gains": np.zeros(5)})["tau"]
+        out = ref.law(**inp)
+        tau_N = out["tau"] - ref.law(**{**inp, **NULL_OFF})["tau"]
         err_split = max(err_split, rel(tau_N, out["null_projector"] @ out["gamma_0"]))
         # applied alone, no contact, Coriolis and gravity cancelled: q'' = B^-1 N gamma_0
         qdd_N = np.array(pin.aba(m, d, q, qd, tau_N + pin.nonLinearEffects(m, d, q, qd)))
@@ -261,8 +265,8 @@ def test_null_space_state_by_pinocchio(ref):
     h, err = 1e-6, 0.0
     for _ in range(20):
         inp = random_inputs(ref, rng)
-        out = ref.hic_tau(**inp)
-        if out["cos_theta_L5"] < 0.2:
+        out = ref.law(**inp)
+        if out["cos_theta_null"] < 0.2:
             continue
         q, qd = inp["q"], inp["qd"]
         assert np.allclose(out["x_im"], x_im(q), atol=1e-12)
@@ -270,7 +274,7 @@ def test_null_space_state_by_pinocchio(ref):
         dx[3:] = (dx[3:] + np.pi) % (2 * np.pi) - np.pi
         err = max(err, rel(out["J_im"] @ qd, dx / (2 * h)))
         fk = ref.forward_kinematics(q)
-        assert out["e_im"][2] == pytest.approx(fk["b_p_E"][2] + inp["null_gains"][3] - fk["b_p_L4"][2], abs=1e-12)
+        assert out["e_im"][2] == pytest.approx(fk["b_p_E"][2] + inp["null_z_offset"] - x_im(q)[2], abs=1e-12)
     report("J_im q' vs finite difference", err)
     assert err < 1e-8
 
@@ -294,13 +298,13 @@ def test_gamma_0_by_virtual_work(ref):
     for _ in range(20):
         inp = random_inputs(ref, rng)
         q, qd = inp["q"], inp["qd"]
-        out = ref.hic_tau(**inp)
-        if out["cos_theta_L5"] < 0.2:
+        out = ref.law(**inp)
+        if out["cos_theta_null"] < 0.2:
             continue
-        k_z, k_att, k_d, z_off, _ = inp["null_gains"]
+        k_z, k_att, k_d, z_off = (inp[k] for k in ("null_k_z", "null_k_att", "null_k_d", "null_z_offset"))
         fk = ref.forward_kinematics(q)
-        e_z = fk["b_p_E"][2] + z_off - fk["b_p_L4"][2]
-        e_phi = np.angle(np.exp(1j * (inp["null_gains"][4] - x_im(q)[5])))
+        e_z = fk["b_p_E"][2] + z_off - x_im(q)[2]
+        e_phi = np.angle(np.exp(1j * (inp["null_phi_des"] - x_im(q)[5])))
         xd_im = rate(q, qd)
         for _ in range(3):
             dq = rng.normal(size=ref.n)
@@ -330,7 +334,7 @@ def test_outer_loop_is_the_seed_controller(ref):
     rng = np.random.default_rng(9)
     for _ in range(20):
         inp = {**random_inputs(ref, rng), "s": np.array([0.0, 0.0, 1.0]), "c": np.ones(3)}
-        out = ref.hic_tau(**inp)
+        out = ref.law(**inp)
         x, xd = out["x"], out["xd"]
         F = pin.rpy.rpyToMatrix(np.array(ref.cfg.frames.b_rpy_ws)).T @ inp["w_S"][:3]
         assert np.allclose(out["ws_F"], F, atol=1e-12)
@@ -351,8 +355,8 @@ def test_attitude_error_is_wrapped(ref):
         inp = random_inputs(ref, rng)
         shifted = inp["x_des"].copy()
         shifted[3:] += 2 * np.pi * rng.choice([-2, -1, 1, 2], size=3)
-        a = ref.hic_tau(**inp)["a_cmd"]
-        b = ref.hic_tau(**{**inp, "x_des": shifted})["a_cmd"]
+        a = ref.law(**inp)["a_cmd"]
+        b = ref.law(**{**inp, "x_des": shifted})["a_cmd"]
         assert np.allclose(a, b, rtol=0, atol=1e-9)
 
 
@@ -361,16 +365,16 @@ def test_switching_z_is_continuous_when_the_laws_agree(ref):
     err, gap = 0.0, np.inf
     for _ in range(N_STATES):
         inp = random_inputs(ref, rng)
-        probe = ref.hic_tau(**inp)
+        probe = ref.law(**inp)
         x, xd, F, a_pos = probe["x"], probe["xd"], probe["ws_F"], probe["a_pos"]
         # F_z,des for which the force law's z acceleration equals the position law's: -B_f z' + K_f (F_des - F) = a_pos,z
         F_des = inp["F_des"].copy()
         F_des[2] = F[2] + (a_pos[2] + inp["B_f"][2] * xd[2]) / inp["K_f"][2]
-        taus = [ref.hic_tau(**{**inp, "F_des": F_des, "s": np.r_[inp["s"][:2], s_z]})["tau"] for s_z in (0.0, 0.5, 1.0)]
+        taus = [ref.law(**{**inp, "F_des": F_des, "s": np.r_[inp["s"][:2], s_z]})["tau"] for s_z in (0.0, 0.5, 1.0)]
         err = max(err, rel(taus[0], taus[2]), rel(taus[0], taus[1]))
         # when the laws do not agree the switch is a jump: the property is not vacuous
-        t0 = ref.hic_tau(**{**inp, "s": np.r_[inp["s"][:2], 0.0]})["tau"]
-        t1 = ref.hic_tau(**{**inp, "s": np.r_[inp["s"][:2], 1.0]})["tau"]
+        t0 = ref.law(**{**inp, "s": np.r_[inp["s"][:2], 0.0]})["tau"]
+        t1 = ref.law(**{**inp, "s": np.r_[inp["s"][:2], 1.0]})["tau"]
         gap = min(gap, rel(t0, t1))
     report("tau(s_z=0) vs tau(s_z=1) when the laws agree", err)
     assert err < 1e-10 and gap > 1e-6
@@ -383,10 +387,10 @@ def test_damping_mu_tends_to_the_exact_law(ref):
     mus = (1e-2, 1e-4, 1e-6, 1e-8)
     for _ in range(20):
         inp = random_inputs(ref, rng)
-        tau0 = ref.hic_tau(**inp)["tau"]
+        tau0 = ref.law(**inp)["tau"]
         errs = []
         for mu in mus:
-            out = ref.hic_tau(**{**inp, "mu": mu})
+            out = ref.law(**{**inp, "mu": mu})
             assert np.all(np.isfinite(out["tau"]))
             assert out["pivot_min"] >= mu * (1 - 1e-9)  # every pivot of M + mu I is >= mu
             # literal (J_A B^-1 J_S^T + mu A)^-1 is Lambda_S A^-1 (law.md)
@@ -402,15 +406,15 @@ def test_damping_mu_tends_to_the_exact_law(ref):
 
 
 def test_damping_keeps_the_torque_finite_at_a_singularity():
-    ref = ReferenceLaw(load_robot_config(CONFIG))
+    ref = ReferenceLaw(Robot.load(CONFIG))
     rng = np.random.default_rng(12)
     q = np.zeros(ref.n)  # arm straight up: J_S loses rank
     inp = random_inputs(ref, rng, q=q)
-    exact = ref.hic_tau(**inp)
+    exact = ref.law(**inp)
     assert exact["pivot_min"] < 1e-10  # the runtime's detector sees it
     assert not np.all(np.isfinite(exact["tau"]))  # the exact law is undefined there (reference returns NaN)
     for mu in (1e-1, 1e-3):
-        out = ref.hic_tau(**{**inp, "mu": mu})
+        out = ref.law(**{**inp, "mu": mu})
         assert np.all(np.isfinite(out["tau"])) and out["pivot_min"] >= mu * (1 - 1e-9)
         assert np.max(np.abs(out["tau"])) < 1e6
 
@@ -421,7 +425,7 @@ def test_unpivoted_ldlt(ref):
     for _ in range(20):
         inp = random_inputs(ref, rng)
         for mu in (0.0, 1e-3):
-            out = ref.hic_tau(**{**inp, "mu": mu})
+            out = ref.law(**{**inp, "mu": mu})
             M = np.linalg.inv(out["Lambda_S"])
             L, D = ldlt_unpivoted(M)
             assert np.allclose(np.triu(L, 1), 0.0) and np.allclose(np.diag(L), 1.0)
@@ -441,7 +445,7 @@ def test_structure_J_A_is_A_J_S(ref):
     rng = np.random.default_rng(14)
     err = 0.0
     for _ in range(20):
-        out = ref.hic_tau(**random_inputs(ref, rng))
+        out = ref.law(**random_inputs(ref, rng))
         err = max(err, np.max(np.abs(out["A"] @ out["b_J_S"] - out["J_A"])))
     report("A J_S - J_A", err)
     assert err < 1e-12

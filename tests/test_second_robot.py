@@ -5,13 +5,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import EXPORTER, ROOT, rel_err
+from conftest import EXPORTER, ROOT, null_inputs, rel_err
 from hicgen import load_controller
+from hicgen.artifacts import ensure_primitives
 from hicgen.codegen.generate import generate
-from hicgen.config import load_robot_config
-from hicgen.exporter import export_primitives
-from hicgen.model import load_model
 from hicgen.reference import ReferenceLaw
+from hicgen.robot import Robot
 from hicgen.sim import twin
 
 CONFIG = ROOT / "tests/data/arm6/robot.toml"
@@ -19,17 +18,17 @@ CONFIG = ROOT / "tests/data/arm6/robot.toml"
 
 @pytest.fixture(scope="module")
 def arm6(tmp_path_factory):
-    cfg = load_robot_config(CONFIG)
+    robot = Robot.load(CONFIG)
     out = tmp_path_factory.mktemp("arm6")
-    export_primitives(cfg, out / "primitives", EXPORTER)
-    generate(cfg, out / "primitives", out / "gen")
-    return cfg, load_model(cfg), load_controller(out / "gen", lib_dir=out / "lib")
+    prims, key = ensure_primitives(robot, EXPORTER)
+    generate(robot, prims, out / "gen", key)
+    return robot, robot.model, load_controller(out / "gen")
 
 
 def test_second_robot_generated_law_equals_reference(arm6):
-    cfg, model, ctrl = arm6
+    robot, model, ctrl = arm6
     assert ctrl.n == 6 and ctrl.manifest["gravity_in_law"]
-    ref = ReferenceLaw(cfg)
+    ref = ReferenceLaw(robot)
     rng = np.random.default_rng(1)
     checked = 0
     for _ in range(120):
@@ -38,7 +37,7 @@ def test_second_robot_generated_law_equals_reference(arm6):
                   xd_des=rng.normal(0, 0.3, 6), xdd_des=rng.normal(0, 1, 6), F_des=rng.normal(0, 5, 3),
                   s=rng.uniform(0, 1, 3), K=rng.uniform(0, 1000, 6), D=rng.uniform(0, 80, 6), c=rng.uniform(0, 2, 3),
                   K_f=rng.uniform(0, 1, 3), B_f=rng.uniform(0, 60, 3),
-                  null_gains=np.r_[rng.uniform(0, 5, 3), 0.3, rng.uniform(-3, 3)], mu=0.0, cos_min=0.05)
+                  **null_inputs("posture", 6, rng), pivot_bound=1e-12, mu_fallback=1e-3, cos_min=0.05)
         exp = ref.hic_tau(**kw)
         if np.linalg.cond(np.linalg.inv(exp["Lambda_S"])) > 1e7 or exp["cos_theta"] < 0.05:
             continue
@@ -55,14 +54,15 @@ def test_second_robot_generated_law_equals_reference(arm6):
 
 
 def test_second_robot_runtime_and_twin(arm6):
-    cfg, model, ctrl = arm6
+    robot, model, ctrl = arm6
     rt = ctrl.runtime()
-    q = np.array(cfg.q_home)
+    q = np.array(robot.q_home)
     x = ctrl.law.forward_kinematics(q=q)["x"]
-    for _ in range(5):
-        tau, st = rt.step_hic(q, np.zeros(6), x)
-    assert np.all(np.isfinite(tau)) and not (st & 0xFF)
-    m = twin.build_model(cfg)
+    w = np.r_[0.3, -0.2, 2.0, 0.01, 0.02, 0.0]
+    for k in range(5):
+        tau, st = rt.step_hic(q, w + 1e-4 * k, x)
+    assert np.all(np.isfinite(tau)) and not (st & ctrl.fault_mask), ctrl.decode_status(st)
+    m = twin.build_model(robot.cfg)
     d = mujoco.MjData(m)
     dof = twin.joint_dof_adr(m)
     rng = np.random.default_rng(2)

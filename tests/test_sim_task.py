@@ -32,12 +32,11 @@ def test_shortened_task_passes_every_gate_at_1khz(cfg, ctrl, seed):
 
 def test_shortened_task_passes_at_300hz_with_zero_order_hold(cfg, ctrl):
     """The seed's real-robot rate: physics at 3 kHz, controller every 10th step (3.33 ms), torque held.
-    The velocity filter keeps its time constant dt (1 - alpha) / alpha ~ 3-4 ms: alpha = 0.5 here
-    (0.2 at 1 kHz); with alpha = 0.2 at 300 Hz (13 ms) the attitude loop goes unstable."""
+    The velocity observer's bandwidth is set in Hz (velocity_cutoff_hz), so the same configuration
+    holds at 300 Hz (the old first-order filter needed its alpha changed by hand)."""
     from hicgen.sim.twin import SceneParams
 
-    loop = LoopParams(control_hz=300.0, scene=SceneParams(timestep=1.0 / 3000.0),
-                      controller={"velocity_alpha": [0.5]})
+    loop = LoopParams(control_hz=300.0, scene=SceneParams(timestep=1.0 / 3000.0))
     task, _, gates, error = run_seed(cfg, ctrl, 3, SHORT, loop)
     assert task.sim.decimation == 10 and error is None, error
     failed = {k: g for k, g in gates.items() if not g["pass"]}
@@ -55,7 +54,8 @@ def test_a_task_configured_to_fail_reports_the_failed_gate(cfg, ctrl, tmp_path):
 
 
 def test_a_faulted_run_still_writes_its_log_and_gates(cfg, ctrl, tmp_path, monkeypatch):
-    """A NaN F/T reading mid-drag: the controller latches a fault and brakes, the demo still writes out."""
+    """The F/T sensor dead from 9 s on (beyond ft_timeout_samples): the controller latches
+    FT_INVALID and retracts, the demo still writes out. (A single bad sample is held over: no fault.)"""
     from hicgen.sim import sensor
 
     original = sensor.FTSensor.read
@@ -64,7 +64,7 @@ def test_a_faulted_run_still_writes_its_log_and_gates(cfg, ctrl, tmp_path, monke
     def flaky(self, w_true):
         calls["n"] += 1
         w = original(self, w_true)
-        return w * np.nan if calls["n"] == 9000 else w
+        return w * np.nan if calls["n"] >= 9000 else w
 
     monkeypatch.setattr(sensor.FTSensor, "read", flaky)
     run_demo(cfg, ctrl, tmp_path, seeds=(0,), task=SHORT, render=False, plots=False)

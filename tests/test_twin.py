@@ -115,7 +115,7 @@ def _mj_frames(cfg, model):
     f = cfg.frames
     return [(f.sensor, "site", model.site(twin.FT_SITE).id)] + [
         (name, "body", model.body(name).id)
-        for name in (f.end_effector, f.null_space_position, f.null_space_attitude)]
+        for name in (f.end_effector, *cfg.null_space.frames())]
 
 
 def test_frame_poses_equal_pinocchio(cfg, mj_model, pin_model, samples):

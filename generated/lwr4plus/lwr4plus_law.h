@@ -31,7 +31,7 @@ const casadi_int* lwr4plus_hic_tau_sparsity_in(casadi_int i);
 const casadi_int* lwr4plus_hic_tau_sparsity_out(casadi_int i);
 int lwr4plus_hic_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int lwr4plus_hic_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define lwr4plus_hic_tau_SZ_ARG 16
+#define lwr4plus_hic_tau_SZ_ARG 21
 #define lwr4plus_hic_tau_SZ_RES 8
 #define lwr4plus_hic_tau_SZ_IW 0
 #define lwr4plus_hic_tau_SZ_W 0
@@ -71,6 +71,24 @@ int lwr4plus_ft_wrench_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define lwr4plus_ft_wrench_SZ_RES 1
 #define lwr4plus_ft_wrench_SZ_IW 0
 #define lwr4plus_ft_wrench_SZ_W 0
+int lwr4plus_ft_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int lwr4plus_ft_gravity_checkout(void);
+void lwr4plus_ft_gravity_release(int mem);
+void lwr4plus_ft_gravity_incref(void);
+void lwr4plus_ft_gravity_decref(void);
+casadi_int lwr4plus_ft_gravity_n_in(void);
+casadi_int lwr4plus_ft_gravity_n_out(void);
+casadi_real lwr4plus_ft_gravity_default_in(casadi_int i);
+const char* lwr4plus_ft_gravity_name_in(casadi_int i);
+const char* lwr4plus_ft_gravity_name_out(casadi_int i);
+const casadi_int* lwr4plus_ft_gravity_sparsity_in(casadi_int i);
+const casadi_int* lwr4plus_ft_gravity_sparsity_out(casadi_int i);
+int lwr4plus_ft_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int lwr4plus_ft_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define lwr4plus_ft_gravity_SZ_ARG 1
+#define lwr4plus_ft_gravity_SZ_RES 2
+#define lwr4plus_ft_gravity_SZ_IW 0
+#define lwr4plus_ft_gravity_SZ_W 0
 int lwr4plus_forward_kinematics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int lwr4plus_forward_kinematics_checkout(void);
 void lwr4plus_forward_kinematics_release(int mem);
@@ -86,7 +104,7 @@ const casadi_int* lwr4plus_forward_kinematics_sparsity_out(casadi_int i);
 int lwr4plus_forward_kinematics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int lwr4plus_forward_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define lwr4plus_forward_kinematics_SZ_ARG 1
-#define lwr4plus_forward_kinematics_SZ_RES 3
+#define lwr4plus_forward_kinematics_SZ_RES 2
 #define lwr4plus_forward_kinematics_SZ_IW 0
 #define lwr4plus_forward_kinematics_SZ_W 0
 void lwr4plus_law_casadi_version(int* major, int* minor, int* patch);

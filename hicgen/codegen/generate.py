@@ -1,12 +1,17 @@
 """`make generate`: derivation -> casadi C + serialized law -> runtime from templates -> manifest.
 
 Output is byte-identical for identical inputs: no timestamps, sorted keys, files written to a
-temporary folder that replaces the output folder whole."""
+temporary folder that replaces the output folder whole. The manifest records every input that
+determines the output (compile-time config values, URDF and model hashes, the primitives' content
+key, the hashes of the sources that generate code, package versions), the hash of every file
+written, the runtime spec (parameters with units and bounds, reference and diagnostics layouts,
+status bits and reactions) and the build id = hash of the inputs, which the C library reports."""
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -14,53 +19,38 @@ from pathlib import Path
 
 import casadi as ca
 import jinja2
+import pinocchio as pin
 
+from hicgen import __version__, runtime_spec
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
-from hicgen.config import CONTROLLER_FIELDS, RobotConfig
-from hicgen.model import load_model
-from hicgen.sim.twin import write_scene
+from hicgen.robot import Robot
 from hicgen.symbolic import derivation
 from hicgen.symbolic.derivation import Derivation
 
-ROOT = Path(__file__).resolve().parents[2]
-TEMPLATES = ROOT / "templates"
+PACKAGE = Path(__file__).resolve().parents[1]
+ROOT = PACKAGE.parent
+TEMPLATES = PACKAGE / "templates"
+MANIFEST_FORMAT = 2
 
-# (name, bit, doc); bits 0..7 are faults (latched, answered by braking), the rest warnings.
-STATUS_BITS = (
-    ("NONFINITE_INPUT", 0, "fault: NaN/Inf in q, the F/T reading or the references"),
-    ("EULER_SINGULAR", 1, "fault: cos(theta) of E under cos_min (ZYX singularity)"),
-    ("NONFINITE_OUTPUT", 2, "fault: the law produced a non-finite torque"),
-    ("NOT_INITIALIZED", 3, "fault: step before a successful init"),
-    ("BAD_PARAMS", 4, "fault: a parameter is non-finite or out of range"),
-    ("WORK_SIZE", 5, "fault: casadi work arrays larger than generated"),
-    ("NO_TRAJECTORY", 6, "fault: approach step without approach_start"),
-    ("DAMPED_FALLBACK", 8, "warning: LDL pivot under pivot_min, damped law used"),
-    ("NULL_EULER_SINGULAR", 9, "warning: link-5 Euler angles near singular (guarded)"),
-    ("TORQUE_SATURATED", 10, "warning: torque clipped at tau_max"),
-    ("TORQUE_RATE_LIMITED", 11, "warning: torque change clipped at tau_rate_max * dt"),
-    ("FAULT_LATCHED", 12, "braking because of a fault since the last clear"),
-)
+# The sources whose content determines the generated files (besides the config, URDF and primitives).
+SOURCE_GLOBS = ("symbolic/*.py", "codegen/*.py", "runtime_spec.py", "templates/*.j2")
 
 
-def runtime_params(cfg: RobotConfig) -> list[dict]:
-    """The C params struct, in order: the config's [controller] fields, the F/T payload, tau_max."""
-    fields = []
-    for name, size, lower, strict, doc in CONTROLLER_FIELDS:
-        fields.append(dict(name=name, size=cfg.n if size == "n" else size, lower=lower, strict=strict, doc=doc,
-                           default=list(cfg.controller[name])))
-    fields.append(dict(name="theta_ft", size=10, lower=None, strict=False, default=[0.0] * 10,
-                       doc="F/T payload [m, m c, b_f, b_tau] (estimate)"))
-    fields.append(dict(name="tau_max", size=cfg.n, lower=0.0, strict=True, default=list(cfg.torque_limits),
-                       doc="joint torque limits (Nm)"))
-    for f in fields:
-        f["default"] = [repr(float(v)) for v in f["default"]]
-        f["lower"] = None if f["lower"] is None else repr(float(f["lower"]))
-        f["decl_len"] = len(f["name"]) + (len(f"[{f['size']}]") if f["size"] > 1 else 0)
-    return fields
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def sha256_file(path: Path) -> str:
+    return sha256_bytes(Path(path).read_bytes())
+
+
+def source_hashes() -> dict[str, str]:
+    """{path relative to the package: sha256} of the code-generating sources."""
+    out = {}
+    for pattern in SOURCE_GLOBS:
+        for p in sorted(PACKAGE.glob(pattern)):
+            out[str(p.relative_to(PACKAGE))] = sha256_file(p)
+    return out
 
 
 def _io(f: ca.Function, kind: str) -> list[dict]:
@@ -70,23 +60,98 @@ def _io(f: ca.Function, kind: str) -> list[dict]:
     return [dict(name=name(i), rows=sp(i).size1(), cols=sp(i).size2()) for i in range(n)]
 
 
-def _check_order(f: ca.Function, spec, prefix: str) -> None:
-    """The runtime template binds inputs by position: fail loudly if the derivation reorders them."""
-    names = [f.name_in(i) for i in range(f.n_in())]
-    if names != [n for n, _ in spec]:
-        raise RuntimeError(f"{prefix}: input order {names} differs from the runtime's {[n for n, _ in spec]}")
+def _c(x: float) -> str:
+    """A C double literal, exact (repr round-trips) and HUGE_VAL for infinite bounds."""
+    if math.isinf(x):
+        return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
+    return repr(float(x))
 
 
-def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
-    """Write generated/<robot>/ from the config and the exported primitives; returns the manifest."""
-    model = load_model(cfg)
+def param_spec(robot: Robot) -> list[dict]:
+    """The params struct of this robot: every spec parameter with its size, resolved bounds and default."""
+    out = []
+    for p in runtime_spec.params_for(robot.cfg.null_space.task):
+        size = p.length(robot.n)
+        bounds = []
+        for b in (p.lower, p.upper):
+            vals = []
+            for i in range(size):
+                bi = b[i] if isinstance(b, tuple) else b
+                vals.append(float(robot.model_bound(bi)[i]) if isinstance(bi, str) else float(bi))
+            bounds.append(vals)
+        out.append(dict(name=p.name, size=size, unit=p.unit, doc=p.doc, origin=p.origin,
+                        lower=bounds[0], upper=bounds[1], default=[float(v) for v in robot.params[p.name]]))
+    return out
+
+
+def _layout(fields, n) -> list[dict]:
+    return [dict(name=f.name, size=f.length(n), ctype=f.ctype, doc=f.doc) for f in fields]
+
+
+def hic_bindings(null_task: str, n_out: list[str]) -> tuple[list[str], list[str]]:
+    """C expressions bound to hic_tau's inputs and outputs, in the derivation's order (see eval_hic)."""
+    args = {"q": "s->q_used", "qd": "s->qd_hat", "w_S": "s->d.w_S", "s": "sel", "pivot_bound": "&p->pivot_min",
+            **{f.name: f"ref->{f.name}" for f in runtime_spec.HIC_REF if f.name != "s"}}
+    params = {p.name: p for p in runtime_spec.params_for(null_task)}
+    out = []
+    for name, _ in derivation.hic_inputs(null_task):
+        if name in args:
+            out.append(args[name])
+        elif name in params:
+            out.append(f"{'&' if params[name].size == 1 else ''}p->{name}")
+        else:
+            raise RuntimeError(f"hic_tau input {name!r} has no binding in the runtime (codegen/generate.py)")
+    res = {"tau": "tau", "x": "s->d.x", "xd": "s->d.xd", "a_cmd": "s->d.a_cmd", "ws_F": "s->d.ws_F",
+           "pivot_min": "&s->d.pivot_min", "cos_theta": "&s->d.cos_theta", "cos_theta_null": "&s->d.cos_theta_null"}
+    missing = [o for o in n_out if o not in res]
+    if missing:
+        raise RuntimeError(f"hic_tau outputs {missing} have no binding in the runtime (codegen/generate.py)")
+    return out, [res[o] for o in n_out]
+
+
+def _check_io(f: ca.Function, inputs: list[str], outputs: list[str]) -> None:
+    """The runtime template binds by position: fail loudly if a Function's signature differs."""
+    got = ([f.name_in(i) for i in range(f.n_in())], [f.name_out(i) for i in range(f.n_out())])
+    if got != (inputs, outputs):
+        raise RuntimeError(f"{f.name()}: inputs/outputs {got} differ from the runtime's {(inputs, outputs)}")
+
+
+def controller_size(n: int, n_params: int, sz: dict) -> int:
+    """An upper bound of sizeof(state_t) (every member at most 8 bytes), rounded up to 64 bytes."""
+    n_diag = sum(f.length(n) for f in runtime_spec.DIAGNOSTICS)
+    slots = (n_params + n_diag + 7 * n + 3 * 6 + 3 + n + 1 + 2 * n + 2 + 2 + 6 + 1 + 3 + 6 + 32
+             + sz["arg"] + sz["res"] + sz["iw"] + sz["w"])
+    return -(-8 * slots // 64) * 64
+
+
+def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: str) -> dict:
+    """Write generated/<robot>/ from the robot and its exported primitives; returns the manifest."""
+    cfg = robot.cfg
     P = cfg.name
     law = f"{P}_law"
-    deriv = Derivation(cfg, primitives_dir, prefix=f"{P}_")
+    deriv = Derivation(robot, primitives_dir, prefix=f"{P}_")
     named = deriv.functions()
-    before_cse = {k: f.n_instructions() for k, f in Derivation(cfg, primitives_dir, cse=False).functions().items()}
-    _check_order(named["hic_tau"], derivation.HIC_INPUTS, P)
-    _check_order(named["approach_tau"], derivation.APPROACH_INPUTS, P)
+    before_cse = {k: f.n_instructions() for k, f in Derivation(robot, primitives_dir, cse=False).functions().items()}
+    null_task = cfg.null_space.task
+    hic_in = [nm for nm, _ in derivation.hic_inputs(null_task)]
+    hic_out = [nm for nm, _ in derivation.HIC_OUTPUTS]
+    _check_io(named["hic_tau"], hic_in, hic_out)
+    _check_io(named["approach_tau"], [nm for nm, _ in derivation.APPROACH_INPUTS], ["tau"])
+    _check_io(named["ft_wrench"], [nm for nm, _ in derivation.FT_INPUTS], ["w_S"])
+    _check_io(named["ft_gravity"], ["q"], ["b_R_S", "s_g"])
+    _check_io(named["forward_kinematics"], ["q"], [nm for nm, _ in derivation.FK_OUTPUTS])
+    hic_args, hic_res = hic_bindings(null_task, hic_out)
+
+    params = param_spec(robot)
+    inputs = dict(
+        config_path=_relative(cfg.path), hicgen=__version__, casadi=ca.__version__, pinocchio=pin.__version__, manifest_format=MANIFEST_FORMAT,
+        abi_version=runtime_spec.ABI_VERSION, compile_time=cfg.compile_time(),
+        urdf_sha256=sha256_file(cfg.urdf), model_sha256=robot.model_hash(), primitives_key=primitives_key,
+        primitives={p.name: sha256_file(p) for p in sorted(Path(primitives_dir).glob("*.casadi"))},
+        sources=source_hashes(),
+        runtime_defaults={p["name"]: p["default"] for p in params},
+    )
+    build_id = sha256_bytes(json.dumps(inputs, sort_keys=True).encode())[:32]
 
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -103,39 +168,49 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
 
         sz = dict(arg=max(f.sz_arg() for f in named.values()), res=max(f.sz_res() for f in named.values()),
                   iw=max(1, max(f.sz_iw() for f in named.values())), w=max(f.sz_w() for f in named.values()))
+        size = controller_size(robot.n, sum(p["size"] for p in params), sz)
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), keep_trailing_newline=True,
                                  undefined=jinja2.StrictUndefined, trim_blocks=False)
-        ctx = dict(P=P, robot=cfg.name, law=law, n=cfg.n, joints=list(model.names)[1:], frames=cfg.frames,
-                   gravity_in_law=deriv.gravity_in_law, status_bits=STATUS_BITS, params=runtime_params(cfg), sz=sz,
-                   functions=[f.name() for f in named.values()], fn={k: f.name() for k, f in named.items()})
+        ctx = dict(
+            P=P, robot=cfg.name, law=law, n=robot.n, joints=list(robot.joint_names), frames=cfg.frames,
+            gravity_in_law=deriv.gravity_in_law, null_doc=_null_doc(cfg), abi_version=runtime_spec.ABI_VERSION,
+            build_id=build_id, controller_size=size, sz=sz, hic_args=hic_args, hic_res=hic_res,
+            params=[dict(p, decl=p["name"] + (f"[{p['size']}]" if p["size"] > 1 else ""),
+                         default=[_c(v) for v in p["default"]], lower=[_c(v) for v in p["lower"]],
+                         upper=[_c(v) for v in p["upper"]], range=_range(p)) for p in params],
+            constraints=runtime_spec.CONSTRAINTS,
+            ref_fields=[dict(f, decl=f["name"] + (f"[{f['size']}]" if f["size"] > 1 else ""))
+                        for f in _layout(runtime_spec.HIC_REF, robot.n)],
+            diag_fields=[dict(f, decl=f["name"] + (f"[{f['size']}]" if f["size"] > 1 else ""))
+                         for f in _layout(runtime_spec.DIAGNOSTICS, robot.n)],
+            status_bits=runtime_spec.STATUS_BITS, fault_mask=runtime_spec.FAULT_MASK,
+            reactions=[dict(name=r, index=i, doc=runtime_spec.REACTION_DOC[r]) for i, r in enumerate(runtime_spec.REACTIONS)],
+            fault_reactions=_fault_reactions(),
+            functions=[f.name() for f in named.values()], fn={k: f.name() for k, f in named.items()},
+        )
         for tpl, target in (("runtime.h.j2", f"{P}.h"), ("runtime.c.j2", f"{P}.c")):
             (tmp / target).write_text(env.get_template(tpl).render(**ctx))
+        # the MuJoCo twin, for a user's viewer (the sim rebuilds it exactly)
+        from hicgen.sim.twin import write_scene
 
-        inputs = {str(Path(p).relative_to(ROOT)) if Path(p).is_relative_to(ROOT) else Path(p).name: _sha256(p)
-                  for p in [cfg.path, cfg.urdf, *sorted(TEMPLATES.glob("*.j2")),
-                            *sorted((ROOT / "hicgen/symbolic").glob("*.py")), *sorted(Path(__file__).parent.glob("*.py"))]}
-        inputs.update({f"primitives/{p.name}": _sha256(p) for p in sorted(Path(primitives_dir).glob("*.casadi"))})
+        write_scene(cfg, tmp / "scene.xml")
+
         manifest = dict(
-            robot=cfg.name, n=cfg.n, joints=ctx["joints"], prefix=P, law=law, casadi=ca.__version__,
-            gravity_in_law=deriv.gravity_in_law,
-            frames=dict(base=cfg.frames.base, sensor=cfg.frames.sensor, end_effector=cfg.frames.end_effector,
-                        null_space_position=cfg.frames.null_space_position,
-                        null_space_attitude=cfg.frames.null_space_attitude,
-                        b_p_ws=list(cfg.frames.b_p_ws), b_rpy_ws=list(cfg.frames.b_rpy_ws)),
+            robot=cfg.name, n=robot.n, joints=list(robot.joint_names), prefix=P, law=law,
+            abi_version=runtime_spec.ABI_VERSION, build_id=build_id, gravity_in_law=deriv.gravity_in_law,
+            null_task=null_task, controller_size=size, inputs=inputs,
             functions={k: dict(c_name=f.name(), inputs=_io(f, "in"), outputs=_io(f, "out"),
                                n_instructions=f.n_instructions(), n_instructions_before_cse=before_cse[k],
                                sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
                        for k, f in named.items()},
-            work=sz,
-            params=[dict(name=f["name"], size=f["size"], default=[float(v) for v in f["default"]], doc=f["doc"])
-                    for f in ctx["params"]],
-            status_bits={name: bit for name, bit, _ in STATUS_BITS},
+            work=sz, params=params,
+            hic_ref=_layout(runtime_spec.HIC_REF, robot.n), diagnostics=_layout(runtime_spec.DIAGNOSTICS, robot.n),
+            status_bits=[dict(name=b.name, bit=b.bit, reaction=b.reaction, doc=b.doc) for b in runtime_spec.STATUS_BITS],
+            fault_mask=runtime_spec.FAULT_MASK, reactions=list(runtime_spec.REACTIONS),
             primitives_n_instructions=deriv.prims.instruction_counts(),
-            inputs=inputs,
         )
+        manifest["files"] = {str(p.relative_to(tmp)): sha256_file(p) for p in sorted(tmp.rglob("*")) if p.is_file()}
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        write_scene(cfg, tmp / "scene.xml")  # the MuJoCo twin, for a user's viewer (the sim rebuilds it exactly)
-        manifest["files"] = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
         os.chmod(tmp, 0o755)
         if out_dir.exists():
             shutil.rmtree(out_dir)
@@ -144,3 +219,31 @@ def generate(cfg: RobotConfig, primitives_dir: Path, out_dir: Path) -> dict:
         if tmp.exists():
             shutil.rmtree(tmp)
     return manifest
+
+
+def _relative(path: Path) -> str:
+    """A path relative to the repository when inside it (the committed manifests stay portable)."""
+    path = Path(path).resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def _range(p: dict) -> str:
+    lo, hi = min(p["lower"]), max(p["upper"])
+    per = len(set(p["lower"])) > 1 or len(set(p["upper"])) > 1
+    return f"{lo:g}, {hi:g}" + (" per element" if per else "")
+
+
+def _fault_reactions() -> list[str]:
+    out = ["R_NONE"] * 16
+    for b in runtime_spec.STATUS_BITS:
+        if b.reaction is not None:
+            out[b.bit] = f"R_{b.reaction}"
+    return out
+
+
+def _null_doc(cfg) -> str:
+    ns = cfg.null_space
+    if ns.task == "elbow":
+        return (f"the seed's elbow task: \"{ns.position_frame}\" altitude held null_z_offset above E, "
+                f"\"{ns.attitude_frame}\" third ZYX angle held at null_phi_des")
+    return "joint posture task gamma_0 = B (null_K (null_q - q) - null_D qd)"

@@ -9,8 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from hicgen.config import RobotConfig
-from hicgen.model import b_R_ws, load_arm_model, load_model
+from hicgen.robot import Robot
 from hicgen.reference.euler import T, T_dot, T_inv, c_bar, wrap, zyx_from_R
 from hicgen.reference.ft_sensor import H_of_g, skew
 from hicgen.reference.ldlt import ldlt_unpivoted
@@ -45,26 +44,30 @@ def _vec(x, n: int, name: str) -> np.ndarray:
 class ReferenceLaw:
     """The law of docs/law.md for one configured robot: Pinocchio model, data and config constants."""
 
-    def __init__(self, cfg: RobotConfig, gravity_in_law: bool | None = None):
+    def __init__(self, robot: Robot, gravity_in_law: bool | None = None):
         """gravity_in_law defaults to `not cfg.gravity_compensated_by_robot` (law.md, "[G(q)]")."""
-        self.cfg = cfg
-        self.model = load_model(cfg)
+        cfg = robot.cfg
+        self.robot, self.cfg = robot, cfg
+        self.model = robot.model
         self.data = self.model.createData()
         # B and C of the arm up to S: the payload past the sensor is environment (HIC), its inertia
         # reaches the arm through the measured wrench; G of the whole robot (docs/law.md).
-        self.arm_model = load_arm_model(cfg)
+        self.arm_model = robot.arm_model
         self.arm_data = self.arm_model.createData()
         self.n = self.model.nv
         self.gravity_in_law = (not cfg.gravity_compensated_by_robot) if gravity_in_law is None else bool(gravity_in_law)
-        self.b_R_ws = np.array(b_R_ws(cfg))
+        self.b_R_ws = np.array(robot.ws.b_R_ws)
         self.ws_R_b = self.b_R_ws.T
-        self.b_p_ws = np.array(cfg.frames.b_p_ws, dtype=float)
+        self.b_p_ws = np.array(robot.ws.b_p_ws, dtype=float)
         self.g_b = np.array(self.model.gravity.linear)  # model gravity, base axes
+        self.null_task = cfg.null_space.task
         fr = cfg.frames
-        self.id_S = self.model.getFrameId(fr.sensor)
-        self.id_E = self.model.getFrameId(fr.end_effector)
-        self.id_L4 = self.model.getFrameId(fr.null_space_position)
-        self.id_L5 = self.model.getFrameId(fr.null_space_attitude)
+        self.ids = {"S": self.model.getFrameId(fr.sensor), "E": self.model.getFrameId(fr.end_effector)}
+        self.id_S, self.id_E = self.ids["S"], self.ids["E"]
+        if self.null_task == "elbow":
+            self.ids["L4"] = self.model.getFrameId(cfg.null_space.position_frame)
+            self.ids["L5"] = self.model.getFrameId(cfg.null_space.attitude_frame)
+            self.id_L4, self.id_L5 = self.ids["L4"], self.ids["L5"]
 
     # ---------------------------------------------------------------- numeric Pinocchio pieces
     def dynamics(self, q, qd, arm: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -86,12 +89,12 @@ class ReferenceLaw:
         pin.forwardKinematics(m, d, q, qd, np.zeros(self.n))
         pin.updateFramePlacements(m, d)
         out = {}
-        for key, fid in (("S", self.id_S), ("E", self.id_E), ("L4", self.id_L4), ("L5", self.id_L5)):
+        for key, fid in self.ids.items():
             oMf = d.oMf[fid]
             out[f"b_p_{key}"] = np.array(oMf.translation)
             out[f"b_R_{key}"] = np.array(oMf.rotation)
             out[f"b_J_{key}"] = np.array(pin.getFrameJacobian(m, d, fid, LWA))
-        out["b_Jdot_E_qdot"] = np.array(pin.getFrameClassicalAcceleration(m, d, self.id_E, LWA).vector)
+        out["b_Jdot_E_qdot"] = np.array(pin.getFrameClassicalAcceleration(m, d, self.ids["E"], LWA).vector)
         return out
 
     # ---------------------------------------------------------------- operational state
@@ -104,15 +107,29 @@ class ReferenceLaw:
         return np.concatenate([ws_p_E, Phi]), Phi, ws_R_E, ws_J_E
 
     def forward_kinematics(self, q) -> dict:
-        """x (6) of E in ws, b_p_E (3), b_p_L4 (3) (law.md, "forward_kinematics")."""
+        """x (6) of E in ws, b_p_E (3) (law.md, "forward_kinematics")."""
         q = _vec(q, self.n, "q")
         k = self._kinematics(q)
         x, *_ = self._operational_state(k)
-        return {"x": x, "b_p_E": k["b_p_E"], "b_p_L4": k["b_p_L4"]}
+        return {"x": x, "b_p_E": k["b_p_E"]}
 
     # ---------------------------------------------------------------- the law
-    def hic_tau(self, q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, null_gains, mu, cos_min) -> dict:
-        """tau = C qd + [G] + J_S^T (Lambda_A a_cmd - Lambda_A Jdot_A qd + w_S) + (I - J_S^T Jbar_S^T) gamma_0 (seed, final law)."""
+    def hic_tau(self, q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, pivot_bound, mu_fallback,
+                cos_min, **null) -> dict:
+        """The generated hic_tau's contract (law.md "Damping"): the exact law, or the damped one with
+        mu = mu_fallback when the smallest LDL pivot of J_S B^-1 J_S^T is under pivot_bound."""
+        exact = self.law(q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, 0.0, cos_min, **null)
+        if exact["pivot_min"] >= float(pivot_bound):
+            return exact
+        out = self.law(q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, float(mu_fallback), cos_min,
+                       **null)
+        out["pivot_min"] = exact["pivot_min"]
+        return out
+
+    def law(self, q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, mu, cos_min, **null) -> dict:
+        """tau = C qd + [G] + J_S^T (Lambda_A a_cmd - Lambda_A Jdot_A qd + w_S) + (I - J_S^T Jbar_S^T) gamma_0
+        (seed, final law), with J_S B^-1 J_S^T + mu I in place of Lambda_S^-1 (law.md "Damping").
+        null: the null-space task's inputs (null_q, null_K, null_D or null_k_z, ..., null_phi_des)."""
         n = self.n
         q, qd = _vec(q, n, "q"), _vec(qd, n, "qd")
         w_S = _vec(w_S, 6, "w_S")
@@ -120,8 +137,11 @@ class ReferenceLaw:
         F_des, s = _vec(F_des, 3, "F_des"), _vec(s, 3, "s")
         K, D = _vec(K, 6, "K"), _vec(D, 6, "D")
         c, K_f, B_f = _vec(c, 3, "c"), _vec(K_f, 3, "K_f"), _vec(B_f, 3, "B_f")
-        k_z, k_att, k_d, z_offset, phi_L5_des = _vec(null_gains, 5, "null_gains")
         mu, cos_min = float(mu), float(cos_min)
+        expected = {"posture": {"null_q", "null_K", "null_D"},
+                    "elbow": {"null_k_z", "null_k_att", "null_k_d", "null_z_offset", "null_phi_des"}}[self.null_task]
+        if set(null) != expected:
+            raise TypeError(f"hic_tau: the {self.null_task!r} null-space task takes {sorted(expected)}, got {sorted(null)}")
 
         k = self._kinematics(q, qd)
         B, C_qd, G = self.dynamics(q, qd)
@@ -151,14 +171,21 @@ class ReferenceLaw:
         a_cmd[0:3] = (1.0 - s) * a_pos[0:3] + s * a_force
 
         # null space (seed, "Design of the null operational wrench command gamma_0")
-        Phi_L5 = zyx_from_R(k["b_R_L5"])
-        cos_theta_L5 = float(np.cos(Phi_L5[1]))
-        J_im = np.vstack([k["b_J_L4"][0:3], T_inv(Phi_L5, cos_min) @ k["b_J_L5"][3:6]])
-        x_im = np.concatenate([k["b_p_L4"], Phi_L5])
-        z_des = k["b_p_E"][2] + z_offset
-        e_im = np.array([0.0, 0.0, z_des - k["b_p_L4"][2], 0.0, 0.0, float(wrap(phi_L5_des - Phi_L5[2]))])
-        K_p_im = np.diag([0.0, 0.0, k_z, 0.0, 0.0, k_att])
-        gamma_0 = J_im.T @ (K_p_im @ e_im - k_d * (J_im @ qd))
+        if self.null_task == "elbow":
+            k_z, k_att, k_d = (float(np.asarray(null[k]).reshape(-1)[0]) for k in ("null_k_z", "null_k_att", "null_k_d"))
+            z_offset, phi_L5_des = (float(np.asarray(null[k]).reshape(-1)[0]) for k in ("null_z_offset", "null_phi_des"))
+            Phi_L5 = zyx_from_R(k["b_R_L5"])
+            cos_theta_null = float(np.cos(Phi_L5[1]))
+            J_im = np.vstack([k["b_J_L4"][0:3], T_inv(Phi_L5, cos_min) @ k["b_J_L5"][3:6]])
+            x_im = np.concatenate([k["b_p_L4"], Phi_L5])
+            z_des = k["b_p_E"][2] + z_offset
+            e_im = np.array([0.0, 0.0, z_des - k["b_p_L4"][2], 0.0, 0.0, float(wrap(phi_L5_des - Phi_L5[2]))])
+            K_p_im = np.diag([0.0, 0.0, k_z, 0.0, 0.0, k_att])
+            gamma_0 = J_im.T @ (K_p_im @ e_im - k_d * (J_im @ qd))
+        else:  # joint posture: gamma_0 = B (K (q_null - q) - D qd) (law.md "Null space")
+            q_null, K_null, D_null = (_vec(null[k], n, k) for k in ("null_q", "null_K", "null_D"))
+            cos_theta_null, x_im, J_im, e_im = 1.0, q, np.eye(n), q_null - q
+            gamma_0 = B @ (K_null * (q_null - q) - D_null * qd)
 
         # inner loop (seed, Khatib's dynamically consistent inverse); damping per law.md "mu"
         b_J_S = k["b_J_S"]
@@ -193,7 +220,7 @@ class ReferenceLaw:
             "ws_F": ws_F,
             "pivot_min": pivot_min,
             "cos_theta": cos_theta,
-            "cos_theta_L5": cos_theta_L5,
+            "cos_theta_null": cos_theta_null,
             # intermediate blocks, for a derivation report
             "Phi": Phi,
             "T": Tm,
@@ -247,3 +274,8 @@ class ReferenceLaw:
         k = self._kinematics(q)
         s_g = k["b_R_S"].T @ self.g_b
         return blkdiag(k["b_R_S"], k["b_R_S"]) @ (H_of_g(s_g) @ theta - w_meas)
+
+    def ft_gravity(self, q) -> dict:
+        """b_R_S and gravity in S axes s_g = S_R_b g_b (law.md, "F/T payload compensation")."""
+        k = self._kinematics(_vec(q, self.n, "q"))
+        return {"b_R_S": k["b_R_S"], "s_g": k["b_R_S"].T @ self.g_b}

@@ -55,16 +55,17 @@ def _jsonable(x):
 
 # The seed's real-robot rate: physics at 3 kHz, the controller every 10th step with zero-order hold;
 # the velocity filter keeps its ~3-4 ms time constant dt (1 - alpha) / alpha.
-LOOP_300HZ = LoopParams(control_hz=300.0, scene=twin.SceneParams(timestep=1.0 / 3000.0),
-                        controller={"velocity_alpha": [0.5]})
+LOOP_300HZ = LoopParams(control_hz=300.0, scene=twin.SceneParams(timestep=1.0 / 3000.0))
 
 
 def run_demo(cfg: RobotConfig, ctrl: Controller, out: Path, seeds=(0, 1, 2, 3, 4), task: TaskParams = TaskParams(),
              loop: LoopParams = LoopParams(), render: bool = True, plots: bool = True,
-             also_300hz: bool = False) -> dict:
+             also_300hz: bool = False, params: dict | None = None) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     runs, first = [], None
+    if params is not None:
+        loop = dataclasses.replace(loop, base_params=params)
     for seed in seeds:
         t, metrics, gates, error = run_seed(cfg, ctrl, seed, task, loop)
         arrays = t.sim.arrays()
@@ -78,7 +79,8 @@ def run_demo(cfg: RobotConfig, ctrl: Controller, out: Path, seeds=(0, 1, 2, 3, 4
     gates = combine([r["gates"] for r in runs])
     rate_300 = None
     if also_300hz:
-        t300, m300, g300, err300 = run_seed(cfg, ctrl, seeds[0], task, LOOP_300HZ)
+        t300, m300, g300, err300 = run_seed(cfg, ctrl, seeds[0], task,
+                                            dataclasses.replace(LOOP_300HZ, base_params=loop.base_params))
         rate_300 = dict(seed=seeds[0], control_hz=300.0, metrics=m300, gates=g300)
         print(f"300 Hz, seed {seeds[0]}: {sum(g['pass'] for g in g300.values())}/{len(g300)} gates pass"
               + (f"\n{err300}" if err300 else ""))

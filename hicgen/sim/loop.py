@@ -23,6 +23,14 @@ class LoopParams:
     sensor: SensorParams = SensorParams()
     seed: int = 0
     controller: dict = dataclasses.field(default_factory=dict)  # runtime parameter overrides
+    base_params: dict | None = None  # the runtime parameters before overrides (default: the config's now)
+
+
+def _config_params(ctrl: Controller) -> dict:
+    try:
+        return ctrl.config_params()
+    except FileNotFoundError:
+        return ctrl.default_params()
 
 
 class Simulation:
@@ -42,14 +50,14 @@ class Simulation:
                              f"{self.model.opt.timestep} s")
         self.rng = np.random.default_rng(params.seed)
         self.sensor = FTSensor(params.sensor, self.rng, 1.0 / params.control_hz)
-        self.runtime = ctrl.runtime({**params.controller, "dt": [1.0 / params.control_hz]})
-        if self.runtime.status:
-            raise ValueError(f"controller init failed: {ctrl.decode_status(self.runtime.status)}")
+        base = params.base_params if params.base_params is not None else _config_params(ctrl)
+        self.runtime = ctrl.runtime({**base, **params.controller, "dt": [1.0 / params.control_hz]})
         self.obj = twin.object_body_id(self.model)
         gid = lambda g: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, g)  # noqa: E731
         self.pad = {gid(g) for g in twin.PAD_CONTACT_GEOMS}
         self.obj_geom, self.table_geom = gid(twin.OBJECT_GEOM), gid(twin.TABLE_GEOM)
-        self.l4 = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, cfg.frames.null_space_position)
+        self.l4 = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY,
+                                    cfg.null_space.position_frame or cfg.frames.sensor)
         self.log: dict[str, list] = defaultdict(list)
         self.t = 0.0
         self.phase = ""

@@ -78,7 +78,9 @@ class Task:
 
     def _joint_move(self, q_f, T: float, hold: float, phase: str, on_tick=None) -> None:
         rt = self.sim.runtime
-        st = rt.approach_start(self.sim.q(), q_f, T)
+        q0 = self.sim.q()
+        T = self._move_time(q0, q_f, T)
+        st = rt.approach_start(q0, q_f, T)
         if st:
             raise RuntimeError(f"approach_start refused: {self.ctrl.decode_status(st)}")
 
@@ -89,6 +91,11 @@ class Task:
             return tau, status, None
 
         self.sim.run(T + hold, policy, phase)
+
+    def _move_time(self, q0, q_f, T: float) -> float:
+        """T, or longer so that the quintic's peak speed 1.875 |dq| / T stays under 80 % of qd_max."""
+        qd_max = self.sim.runtime.params["qd_max"]
+        return max(T, float(np.max(1.875 * np.abs(np.asarray(q_f) - np.asarray(q0)) / (0.8 * qd_max))))
 
     def _hic(self, duration: float, ref_of_t, phase: str) -> None:
         rt = self.sim.runtime
@@ -125,11 +132,13 @@ class Task:
             dt = 1.0 / self.sim.p.control_hz
             hold = tp.calibration_settle + n * dt
 
-            def on_tick(t, q_meas, w, samples=samples):
-                if t >= tp.calibration_move + tp.calibration_settle - 1e-9 and len(samples) < n:
+            T = self._move_time(self.sim.q(), q, tp.calibration_move)
+
+            def on_tick(t, q_meas, w, samples=samples, T=T):
+                if t >= T + tp.calibration_settle - 1e-9 and len(samples) < n:
                     samples.append((q_meas, w))
 
-            self._joint_move(q, tp.calibration_move, hold, f"calibration {i}", on_tick)
+            self._joint_move(q, T, hold, f"calibration {i}", on_tick)
             qs, ws = zip(*samples)
             cal.add(np.mean(qs, axis=0), np.mean(ws, axis=0))
         est = cal.solve()

@@ -1,33 +1,37 @@
 """The whole controller as casadi Functions: hic_tau, approach_tau, ft_wrench, forward_kinematics.
 
 Inputs and outputs are those of docs/law.md, in that order. The gravity term is in the law iff the
-robot does not compensate gravity itself (config robot.gravity_compensated_by_robot)."""
+robot does not compensate gravity itself (config robot.gravity_compensated_by_robot); the null-space
+task (config [null_space]) decides the null-space inputs."""
 
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
-import pinocchio as pin
 
-from hicgen.config import RobotConfig
-from hicgen.model import b_R_ws, load_model
+from hicgen.robot import Robot
 from hicgen.symbolic import approach, ft_sensor, hic_law, null_space, operational_space
 from hicgen.symbolic.euler import zyx_from_R
+from hicgen.symbolic.linalg import min_of
 from hicgen.symbolic.primitives import Primitives
 
-# (name, size) of every input, in order; n = number of joints.
-HIC_INPUTS = [
-    ("q", "n"), ("qd", "n"), ("w_S", 6), ("x_des", 6), ("xd_des", 6), ("xdd_des", 6), ("F_des", 3),
-    ("s", 3), ("K", 6), ("D", 6), ("c", 3), ("K_f", 3), ("B_f", 3), ("null_gains", 5), ("mu", 1),
-    ("cos_min", 1),
-]
+NULL_INPUTS = {
+    "posture": [("null_q", "n"), ("null_K", "n"), ("null_D", "n")],
+    "elbow": [("null_k_z", 1), ("null_k_att", 1), ("null_k_d", 1), ("null_z_offset", 1), ("null_phi_des", 1)],
+}
 HIC_OUTPUTS = [
     ("tau", "n"), ("x", 6), ("xd", 6), ("a_cmd", 6), ("ws_F", 3), ("pivot_min", 1), ("cos_theta", 1),
-    ("cos_theta_L5", 1),
+    ("cos_theta_null", 1),
 ]
 APPROACH_INPUTS = [("q", "n"), ("qd", "n"), ("q_d", "n"), ("qd_d", "n"), ("qdd_d", "n"), ("K_p", "n"), ("K_d", "n")]
 FT_INPUTS = [("q", "n"), ("w_meas", 6), ("theta", 10)]
-FK_OUTPUTS = [("x", 6), ("b_p_E", 3), ("b_p_L4", 3)]
+FK_OUTPUTS = [("x", 6), ("b_p_E", 3)]
+
+
+def hic_inputs(null_task: str) -> list[tuple[str, int | str]]:
+    """(name, size) of hic_tau's inputs, in order; size "n" = number of joints."""
+    return [("q", "n"), ("qd", "n"), ("w_S", 6), ("x_des", 6), ("xd_des", 6), ("xdd_des", 6), ("F_des", 3),
+            ("s", 3), ("K", 6), ("D", 6), ("c", 3), ("K_f", 3), ("B_f", 3), *NULL_INPUTS[null_task],
+            ("pivot_bound", 1), ("mu_fallback", 1), ("cos_min", 1)]
 
 
 def _symbols(spec, n):
@@ -42,15 +46,17 @@ def _function(name, inputs, outputs, cse=True):
 class Derivation:
     """Builds the law's SX graphs once from the primitives; `functions()` returns them by name."""
 
-    def __init__(self, cfg: RobotConfig, primitives_dir, prefix: str = "", cse: bool = True):
-        self.cfg, self.prefix, self.cse = cfg, prefix, cse
-        self.prims = Primitives(cfg, primitives_dir)
+    def __init__(self, robot: Robot, primitives_dir, prefix: str = "", cse: bool = True):
+        self.robot, self.cfg, self.prefix, self.cse = robot, robot.cfg, prefix, cse
+        self.prims = Primitives(primitives_dir)
         self.n = self.prims.nv
-        model = load_model(cfg)
-        self.gravity_in_law = not cfg.gravity_compensated_by_robot
-        self.g_b = ca.DM(np.asarray(model.gravity.linear))
-        self.ws_R_b = ca.DM(b_R_ws(cfg).T)
-        self.b_p_ws = ca.DM(np.asarray(cfg.frames.b_p_ws))
+        if self.n != robot.n:
+            raise ValueError(f"{primitives_dir}: primitives of {self.n} joints for a robot of {robot.n}")
+        self.null_task = self.cfg.null_space.task
+        self.gravity_in_law = not self.cfg.gravity_compensated_by_robot
+        self.g_b = ca.DM(robot.gravity_b)
+        self.ws_R_b = ca.DM(robot.ws.ws_R_b)
+        self.b_p_ws = ca.DM(robot.ws.b_p_ws)
 
     def _function(self, name, inputs, outputs):
         return _function(self.prefix + name, inputs, outputs, self.cse)
@@ -60,24 +66,38 @@ class Derivation:
         h = self.prims.C_qdot_arm(q, qd) if arm else self.prims.C_qdot(q, qd)
         return h + self.prims.g(q) if self.gravity_in_law else h
 
+    def _gamma_0(self, i, q, qd, B, b_p_E):
+        if self.null_task == "posture":
+            return null_space.gamma_0_posture(B, q, qd, i["null_q"], i["null_K"], i["null_D"])
+        return null_space.gamma_0_elbow(self.prims, self.cfg.null_space.frames(), q, qd, b_p_E, i["null_k_z"],
+                                        i["null_k_att"], i["null_k_d"], i["null_z_offset"], i["null_phi_des"],
+                                        i["cos_min"])
+
     def hic_graph(self):
-        """(inputs, outputs, blocks) of the HIC law; blocks are the seed's named intermediates."""
-        i = _symbols(HIC_INPUTS, self.n)
+        """(inputs, outputs, blocks) of the HIC law; blocks are the seed's named intermediates.
+
+        Damped fallback inside the graph (constant time): the exact Lambda_S^-1 = J_S B^-1 J_S^T is
+        factored; if its smallest pivot is under the pivot_bound input (the runtime's pivot_min), the law uses J_S B^-1 J_S^T +
+        mu_fallback I instead (docs/law.md, "Damping")."""
+        i = _symbols(hic_inputs(self.null_task), self.n)
         q, qd, frames = i["q"], i["qd"], self.cfg.frames
         op = operational_space.operational_state(self.prims, frames, self.ws_R_b, self.b_p_ws, q, qd, i["cos_min"])
         ws_F = self.ws_R_b @ i["w_S"][0:3]
         a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"],
                           i["K"], i["D"], i["c"], i["K_f"], i["B_f"])
         b_p_E, _ = self.prims.pose(frames.end_effector, q)
-        gamma_0, cos_theta_L5 = null_space.gamma_0(self.prims, frames, q, qd, b_p_E, i["null_gains"], i["cos_min"])
-        B_factor = hic_law.joint_space_factor(self.prims.M_arm(q))
-        tau, pivot_min = hic_law.inner_loop_tau(self._h(q, qd, arm=True), self.prims.J(frames.sensor, q), B_factor, i["w_S"],
-                                                op, a, gamma_0, i["mu"])
+        B = self.prims.M_arm(q)
+        gamma_0, cos_theta_null = self._gamma_0(i, q, qd, B, b_p_E)
+        B_factor = hic_law.joint_space_factor(B)
+        b_J_S = self.prims.J(frames.sensor, q)
+        _, _, _, d_exact = hic_law.lambda_S_factor(b_J_S, B_factor, 0.0)
+        pivot_min = min_of(d_exact)
+        mu = ca.if_else(pivot_min >= i["pivot_bound"], 0.0, i["mu_fallback"])
+        tau, _ = hic_law.inner_loop_tau(self._h(q, qd, arm=True), b_J_S, B_factor, i["w_S"], op, a, gamma_0, mu)
         out = dict(tau=tau, x=op.x, xd=op.xd, a_cmd=a, ws_F=ws_F, pivot_min=pivot_min, cos_theta=op.cos_theta,
-                   cos_theta_L5=cos_theta_L5)
-        blocks = dict(Phi=op.x[3:6], T=op.rates.T(), J_A=op.A @ self.prims.J(frames.sensor, q),
-                      Jdot_A_qdot=op.Jdot_A_qdot, a_cmd=a, gamma_0=gamma_0, tau=tau,
-                      **hic_law.inner_loop_blocks(self.prims.J(frames.sensor, q), B_factor, op, i["mu"]))
+                   cos_theta_null=cos_theta_null)
+        blocks = dict(Phi=op.x[3:6], T=op.rates.T(), J_A=op.A @ b_J_S, Jdot_A_qdot=op.Jdot_A_qdot, a_cmd=a,
+                      gamma_0=gamma_0, tau=tau, **hic_law.inner_loop_blocks(b_J_S, B_factor, op, mu))
         return i, out, blocks
 
     def hic_tau(self) -> ca.Function:
@@ -95,16 +115,21 @@ class Derivation:
         _, b_R_S = self.prims.pose(self.cfg.frames.sensor, i["q"])
         return self._function("ft_wrench", i, {"w_S": ft_sensor.contact_wrench(b_R_S, self.g_b, i["w_meas"], i["theta"])})
 
+    def ft_gravity(self) -> ca.Function:
+        """b_R_S and gravity in S axes, s_g = S_R_b g_b: the regressor's input (seed, F/T calibration)."""
+        q = ca.SX.sym("q", self.n)
+        _, b_R_S = self.prims.pose(self.cfg.frames.sensor, q)
+        return self._function("ft_gravity", {"q": q}, dict(b_R_S=b_R_S, s_g=b_R_S.T @ self.g_b))
+
     def forward_kinematics(self) -> ca.Function:
         q = ca.SX.sym("q", self.n)
-        frames = self.cfg.frames
-        b_p_E, b_R_E = self.prims.pose(frames.end_effector, q)
+        b_p_E, b_R_E = self.prims.pose(self.cfg.frames.end_effector, q)
         Phi, _ = zyx_from_R(self.ws_R_b @ b_R_E)
         x = ca.vertcat(self.ws_R_b @ (b_p_E - self.b_p_ws), Phi)
-        b_p_L4, _ = self.prims.pose(frames.null_space_position, q)
-        return self._function("forward_kinematics", {"q": q}, dict(x=x, b_p_E=b_p_E, b_p_L4=b_p_L4))
+        return self._function("forward_kinematics", {"q": q}, dict(x=x, b_p_E=b_p_E))
 
     def functions(self) -> dict[str, ca.Function]:
         """{short name: Function}; the Function's own name carries the prefix."""
-        fs = (self.hic_tau(), self.approach_tau(), self.ft_wrench(), self.forward_kinematics())
+        fs = (self.hic_tau(), self.approach_tau(), self.ft_wrench(), self.ft_gravity(), self.forward_kinematics())
         return {f.name()[len(self.prefix):]: f for f in fs}
+

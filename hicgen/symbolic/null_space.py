@@ -7,21 +7,28 @@ import casadi as ca
 from hicgen.symbolic.euler import RateMap, wrap
 
 
-def gamma_0(prims, frames, q, qd, b_p_E, null_gains, cos_min):
-    """gamma_0 = J_im^T (K_p (x_im,des - x_im) - K_d xdot_im): link-4 altitude, link-5 third angle
-    (held at phi_L5_des: the seed's 0 is convention-dependent; with this URDF's frames the arm plane is
-    vertical at pi).
+def gamma_0_posture(B, q, qd, null_q, null_K, null_D):
+    """Joint posture: gamma_0 = B (K (q_null - q) - D qd), so the projected motion is the joint-space
+    acceleration K (q_null - q) - D qd filtered by the dynamically consistent null projector.
 
-    Returns (gamma_0, cos_theta_L5)."""
-    k_z, k_att, k_d, z_offset, phi_L5_des = (null_gains[i] for i in range(5))
-    L4, L5 = frames.null_space_position, frames.null_space_attitude
+    Returns (gamma_0, cos_theta_null = 1)."""
+    return B @ (null_K * (null_q - q) - null_D * qd), ca.SX(1.0)
+
+
+def gamma_0_elbow(prims, null_frames, q, qd, b_p_E, k_z, k_att, k_d, z_offset, phi_des, cos_min):
+    """The seed's task: gamma_0 = J_im^T (K_p (x_im,des - x_im) - K_d xdot_im) on the position frame's
+    altitude (held z_offset above E) and the attitude frame's third ZYX angle (held at phi_des: the
+    seed's 0 is convention-dependent; with the LWR4+ URDF's frames the arm plane is vertical at pi).
+
+    Returns (gamma_0, cos_theta of the attitude frame)."""
+    L4, L5 = null_frames
     b_p_L4, _ = prims.pose(L4, q)
     _, b_R_L5 = prims.pose(L5, q)
     Phi_L5, cos_theta_L5, rates_L5 = RateMap.of_R(b_R_L5, cos_min)
     T_inv = rates_L5.T_inv()
     J_im = ca.vertcat(prims.J(L4, q)[0:3, :], T_inv @ prims.J(L5, q)[3:6, :])
     e_z = b_p_E[2] + z_offset - b_p_L4[2]
-    e_att = wrap(phi_L5_des - Phi_L5[2])
+    e_att = wrap(phi_des - Phi_L5[2])
     wrench = -k_d * (J_im @ qd)
     wrench[2] = wrench[2] + k_z * e_z
     wrench[5] = wrench[5] + k_att * e_att

@@ -6,13 +6,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from hicgen.config import RobotConfig
-
 
 class Primitives:
     """M(q), C(q,v)v, g(q) and, per configured frame, pose, Jacobian (LWA) and drift Jdot v."""
 
-    def __init__(self, cfg: RobotConfig, directory: Path):
+    def __init__(self, directory: Path):
         self.directory = Path(directory)
         self._f: dict[str, ca.Function] = {}
         self.nv = self._load("M").size1_out(0)

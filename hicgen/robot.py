@@ -1,0 +1,206 @@
+"""One Robot: the validated config, the imported serial-chain URDF, the Pinocchio models of the whole
+robot and of the arm up to the sensor, frame ids, limits, and the table frame ws. Built once and
+passed down; every check that needs the model is made here (errors name the file and the field)."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from hicgen import runtime_spec, urdf_import
+from hicgen.config import ConfigError, RobotConfig, check_bounds, load_robot_config
+
+G0 = 9.81  # m/s^2, the world's gravity along -z_world
+
+
+def rpy_to_R(rpy) -> np.ndarray:
+    """URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return np.array(pin.rpy.rpyToMatrix(np.asarray(rpy, dtype=float)))
+
+
+@dataclasses.dataclass(frozen=True)
+class Workspace:
+    """The table frame ws: z up the table normal, origin on the table top, constant pose in the base."""
+
+    b_R_ws: np.ndarray
+    b_p_ws: np.ndarray
+
+    @property
+    def ws_R_b(self) -> np.ndarray:
+        return self.b_R_ws.T
+
+    def point_to_base(self, ws_p) -> np.ndarray:
+        return self.b_p_ws + self.b_R_ws @ np.asarray(ws_p, dtype=float)
+
+    def point_from_base(self, b_p) -> np.ndarray:
+        return self.b_R_ws.T @ (np.asarray(b_p, dtype=float) - self.b_p_ws)
+
+    def pose_to_base(self, ws_p, ws_R) -> pin.SE3:
+        return pin.SE3(self.b_R_ws @ np.asarray(ws_R, dtype=float), self.point_to_base(ws_p))
+
+
+class Robot:
+    """The configured robot. `Robot.load(path)` or `Robot(cfg)`."""
+
+    def __init__(self, cfg: RobotConfig):
+        self.cfg = cfg
+        try:
+            self.imported = urdf_import.import_urdf(cfg.urdf, cfg.import_spec, cfg.sensor_spec, cfg.tool_spec,
+                                                    cfg.frames.sensor)
+        except urdf_import.URDFImportError as exc:
+            raise ConfigError(f"{cfg.path}: {exc}") from None
+        self.urdf_text = self.imported.text
+        self.model = self._build(self.urdf_text, cfg.urdf)
+        self.data = self.model.createData()
+        self.n = self.model.nv
+        self.joint_names = tuple(self.model.names[1:])
+        self._check_frames()
+        self.payload_links = self._payload_links()
+        self.arm_urdf_text = self._arm_urdf()
+        self.arm_model = self._build(self.arm_urdf_text, cfg.urdf)
+        for m in (self.model, self.arm_model):
+            m.gravity.linear = self.gravity_b
+        self.q_lower = np.array(self.model.lowerPositionLimit)
+        self.q_upper = np.array(self.model.upperPositionLimit)
+        self.qd_limit = np.array(self.model.velocityLimit)
+        self.torque_limits = self._torque_limits()
+        self.q_home = self._vector(cfg.q_home, "robot.q_home", default=0.5 * (self.q_lower + self.q_upper))
+        self.ws = Workspace(rpy_to_R(cfg.frames.ws.rpy), np.array(cfg.frames.ws.position, dtype=float))
+        self.frame_id = {name: self.model.getFrameId(name) for name in cfg.exported_frames()}
+        self.params = self._params()
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Robot":
+        return cls(load_robot_config(path))
+
+    # ---------------------------------------------------------------------------- model
+    @staticmethod
+    def _build(text: str, where: Path) -> pin.Model:
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError depending on the failure
+            raise ConfigError(f"{where}: not a valid URDF: {exc}") from None
+        bad = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq != 1 or model.joints[j].nv != 1]
+        if bad or model.nv == 0:
+            raise ConfigError(f"{where}: hicgen needs a serial chain of revolute/prismatic joints; "
+                              + (f"joint(s) {', '.join(bad)} are not 1-DoF" if bad else "the model has no moving joint"))
+        return model
+
+    @property
+    def gravity_b(self) -> np.ndarray:
+        """World gravity in base axes: b_R_world (0, 0, -g0), from the configured mount."""
+        return rpy_to_R(self.cfg.mount.rpy).T @ np.array([0.0, 0.0, -G0])
+
+    def _check_frames(self) -> None:
+        cfg, m = self.cfg, self.model
+        root = m.frames[1].name if len(m.frames) > 1 else ""
+        if cfg.frames.base != root:
+            raise ConfigError(f"{cfg.path}: field 'frames.base' is {cfg.frames.base!r}, but the root link of "
+                              f"{cfg.urdf.name} is {root!r}")
+        fields = {"frames.sensor": cfg.frames.sensor, "frames.end_effector": cfg.frames.end_effector}
+        if cfg.null_space.task == "elbow":
+            fields.update({"null_space.position_frame": cfg.null_space.position_frame,
+                           "null_space.attitude_frame": cfg.null_space.attitude_frame})
+        links = {f.name for f in m.frames if f.type == pin.FrameType.BODY}
+        for field, name in fields.items():
+            if not m.existFrame(name):
+                raise ConfigError(f"{cfg.path}: field '{field}': frame {name!r} not found in {cfg.urdf.name}")
+            if name not in links:
+                raise ConfigError(f"{cfg.path}: field '{field}': {name!r} is a joint of {cfg.urdf.name}, "
+                                  f"a link is needed")
+        # the sensor and E must move with the last joint (E rigidly attached to S's body)
+        jS = m.frames[m.getFrameId(cfg.frames.sensor)].parentJoint
+        jE = m.frames[m.getFrameId(cfg.frames.end_effector)].parentJoint
+        if jS != m.njoints - 1 or jE != jS:
+            raise ConfigError(f"{cfg.path}: fields 'frames.sensor' and 'frames.end_effector' must be links "
+                              f"rigidly attached past the last joint {m.names[m.njoints - 1]!r}")
+
+    def _payload_links(self) -> list[str]:
+        """The S link and its descendants: the payload the F/T sensor senses (environment, in HIC terms)."""
+        root = ET.fromstring(self.urdf_text)
+        children: dict[str, list[str]] = {}
+        for joint in root.findall("joint"):
+            children.setdefault(joint.find("parent").get("link"), []).append(joint.find("child").get("link"))
+        out, stack = [], [self.cfg.frames.sensor]
+        while stack:
+            link = stack.pop()
+            out.append(link)
+            stack += children.get(link, [])
+        return out
+
+    def _arm_urdf(self) -> str:
+        """The URDF with the inertias past S removed: the arm up to the sensor, whose dynamics the HIC
+        law inverts (the payload's weight and inertia reach the arm through the measured wrench)."""
+        root = ET.fromstring(self.urdf_text)
+        payload = set(self.payload_links)
+        for link in root.findall("link"):
+            if link.get("name") in payload:
+                for inertial in link.findall("inertial"):
+                    link.remove(inertial)
+        return ET.tostring(root, encoding="unicode")
+
+    def model_hash(self) -> str:
+        """sha256 of what determines the exported primitives: both URDF texts and the gravity vector."""
+        h = hashlib.sha256()
+        for part in (self.urdf_text, self.arm_urdf_text, repr(tuple(float(g) for g in self.gravity_b))):
+            h.update(part.encode())
+            h.update(b"\0")
+        return h.hexdigest()
+
+    # ---------------------------------------------------------------------------- limits, params
+    def _vector(self, value, field: str, default=None) -> np.ndarray:
+        if value is None:
+            return np.asarray(default, dtype=float)
+        if len(value) != self.n:
+            raise ConfigError(f"{self.cfg.path}: field '{field}' must have {self.n} numbers (one per joint: "
+                              f"{', '.join(self.joint_names)}), got {len(value)}")
+        return np.asarray(value, dtype=float)
+
+    def _torque_limits(self) -> np.ndarray:
+        if self.cfg.torque_limits is not None:
+            return self._vector(self.cfg.torque_limits, "robot.torque_limits")
+        effort = np.array(self.model.effortLimit)
+        bad = [self.joint_names[i] for i in range(self.n) if not effort[i] > 0.0]
+        if bad:
+            raise ConfigError(f"{self.cfg.path}: field 'robot.torque_limits' is not set and the URDF gives no "
+                              f"effort limit for joint(s) {', '.join(bad)}")
+        return effort
+
+    def model_bound(self, name: str) -> np.ndarray:
+        """A per-joint bound named in hicgen.runtime_spec (q_lower, q_upper, qd_limit, torque_limits)."""
+        return {"q_lower": self.q_lower, "q_upper": self.q_upper, "qd_limit": self.qd_limit,
+                "torque_limits": self.torque_limits}[name]
+
+    def _robot_default(self, name: str) -> np.ndarray:
+        dyn = self.imported.dynamics
+        return {"tau_max": self.torque_limits, "q_min": self.q_lower, "q_max": self.q_upper, "qd_max": self.qd_limit,
+                "null_q": 0.5 * (self.q_lower + self.q_upper),
+                "joint_viscous": np.array([dyn.get(j, (0.0, 0.0))[0] for j in self.joint_names])}[name]
+
+    def _params(self) -> dict[str, np.ndarray]:
+        """Every runtime parameter of this robot's controller: the config's [controller] values (a single
+        number for a per-joint parameter applies to every joint), the model's limits where the config is
+        silent, theta_ft = 0 (uncalibrated). Checked against the spec's bounds, model bounds included."""
+        out = {}
+        for p in runtime_spec.params_for(self.cfg.null_space.task):
+            field = f"controller.{p.name}"
+            if p.origin == "calibration":
+                value = np.zeros(p.length(self.n))
+            elif p.name in self.cfg.controller:
+                value = np.asarray(self.cfg.controller[p.name], dtype=float)
+                if p.size == "n":
+                    value = np.full(self.n, value[0]) if value.size == 1 else self._vector(value, field)
+            else:
+                value = np.asarray(self._robot_default(p.name), dtype=float)
+            check_bounds(p, value, lambda msg, f=field: ConfigError(f"{self.cfg.path}: field '{f}' {msg}"),
+                         self.model_bound)
+            out[p.name] = value
+        for c in runtime_spec.CONSTRAINTS:
+            if c.param in out and not c.check(out):
+                raise ConfigError(f"{self.cfg.path}: field 'controller.{c.param}' violates a constraint: {c.doc}")
+        return out
