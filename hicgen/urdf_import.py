@@ -102,12 +102,13 @@ def rpy_to_R(rpy) -> np.ndarray:
 
 
 def R_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), pitch in [-pi/2, pi/2]."""
-    cp = math.hypot(R[0, 0], R[1, 0])
-    p = math.atan2(-R[2, 0], cp)
-    if cp < 1e-12:  # pitch = +-pi/2: only roll -+ yaw is defined; take yaw = 0
-        return (math.atan2(-R[1, 2], R[1, 1]), p, 0.0)
-    return (math.atan2(R[2, 1], R[2, 2]), p, math.atan2(R[1, 0], R[0, 0]))
+    """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), pitch in [-pi/2, pi/2]. Roll is read off
+    Ry(pitch)^T Rz(yaw)^T R, which absorbs the yaw's rounding near pitch = +-pi/2 (there yaw is
+    ill-defined and its error becomes a roll about nearly the same axis): round trip ~1e-16."""
+    p = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    y = math.atan2(R[1, 0], R[0, 0])
+    X = rpy_to_R((0.0, p, y)).T @ R
+    return (math.atan2(X[2, 1], X[2, 2]), p, y)
 
 
 def _axis_R(axis: np.ndarray, q: float) -> np.ndarray:
@@ -561,11 +562,14 @@ def _check_new(new_links, new_joints, links: dict, joints: list[_Joint], field: 
 
 
 def _path(root: str, link: str, parent_of: dict[str, _Joint]) -> list[_Joint]:
+    """The joints from root to link, in chain order."""
     out = []
     while link != root:
         j = parent_of[link]
         out.append(j)
         link = j.parent
+        if len(out) > len(parent_of):
+            raise AssertionError(f"cycle through link {link!r}")  # the tree was checked before additions
     return out[::-1]
 
 

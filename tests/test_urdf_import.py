@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hicgen.urdf_import import (ImportSpec, Inertial, SensorSpec, ToolSpec, URDFImportError, import_urdf,
+from hicgen.urdf_import import (ImportSpec, Inertial, R_to_rpy, SensorSpec, ToolSpec, URDFImportError, import_urdf,
                                 parse_import_tables, resolve_urdf)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,7 +114,9 @@ def test_a_mimic_finger_follows_its_locked_leader():
     assert any("panda_finger_joint2" in n and "mimics" in n for n in out.notes)
 
 
-@pytest.mark.parametrize("lock", [{}, {"wrist_3_joint": 0.3}, {"elbow_joint": -0.5}])
+# shoulder_lift's origin has pitch 1.57079632679: locked near 0 its fixed origin sits at the rpy singularity
+@pytest.mark.parametrize("lock", [{}, {"wrist_3_joint": 0.3}, {"elbow_joint": -0.5}, {"shoulder_lift_joint": 1e-7},
+                                  {"shoulder_lift_joint": 2.0510e-12}])
 def test_ur5_equals_the_vendor_model_without_its_world_root(lock):
     out = import_urdf(UR5, ImportSpec(lock=lock), sensor_link="tool0")
     assert_same_model(pin.buildModelFromXML(out.text), reduced_vendor(UR5, lock))
@@ -546,3 +548,30 @@ def test_shipped_config_imports_and_q_home_is_tool_down_inside_the_limits(robot)
     assert np.linalg.norm(ws_p_E[:2]) < 1e-3 and 0.1 < ws_p_E[2] < 0.2  # above the table's origin
     mj = mujoco_model(out.text)
     assert mj.nv == model.nv
+
+
+def test_a_locked_prismatic_joint_moves_along_its_axis_in_the_joint_frame(tmp_path):
+    finger = ('<link name="finger"><inertial><origin xyz="0.01 0 0.02"/><mass value="0.2"/>'
+              '<inertia ixx="1e-4" iyy="2e-4" izz="3e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    slide = ('<joint name="slide" type="prismatic"><parent link="tip"/><child link="finger"/>'
+             '<origin xyz="0.05 0 0" rpy="0.4 -0.7 1.1"/><axis xyz="1 2 0"/>'
+             '<limit lower="-0.1" upper="0.1" effort="10" velocity="1"/></joint>')
+    path = tmp_path / "slide.urdf"
+    path.write_text(two_link("revolute", slide, finger, '<limit lower="-2" upper="2" effort="5" velocity="2"/>'))
+    lock = {"slide": 0.07}
+    out = import_urdf(path, ImportSpec(lock=lock), sensor_link="l1")
+    assert_same_model(pin.buildModelFromXML(out.text), reduced_vendor(path, lock))
+
+
+@pytest.mark.parametrize("pitch_gap", [0.0, 1e-14, 1e-12, 1e-9, 1e-6, 1e-3, 0.5])
+def test_rpy_of_a_composed_rotation_is_exact_even_near_pitch_90_degrees(pitch_gap):
+    """A fixed origin computed as a product of rotations, written as rpy, must give back the product."""
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for _ in range(200):
+        roll, yaw = rng.uniform(-math.pi, math.pi, 2)
+        target = pin.rpy.rpyToMatrix(roll, rng.choice([-1.0, 1.0]) * (math.pi / 2 - pitch_gap), yaw)
+        A = pin.rpy.rpyToMatrix(*rng.uniform(-3.0, 3.0, 3))
+        R = A @ (A.T @ target)  # a rotation carrying the rounding of a product
+        worst = max(worst, float(np.abs(pin.rpy.rpyToMatrix(*R_to_rpy(R)) - R).max()))
+    assert worst <= 1e-14, worst  # the old atan2(R21, R22) roll gave 3e-4 at a gap of 1e-12
