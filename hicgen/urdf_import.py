@@ -1,6 +1,7 @@
 """Vendor URDF -> the serial-chain URDF text hicgen reads (issue 9, "URDF import", "Sensor and tool
 from config"): visuals, transmissions and a dummy `world` root dropped, named joints locked, the F/T
-sensor and the tool attached from robot.toml. Pure XML; imports nothing of hicgen (config.py calls it).
+sensor and the tool attached from robot.toml; joint <dynamics> reported, not written (one model for
+Pinocchio and MuJoCo). Pure XML; imports nothing of hicgen (config.py calls it).
 
 Rotations follow the URDF convention R(rpy) = Rz(yaw) Ry(pitch) Rx(roll); a joint's child frame is
 parent_T_child = T(origin) * motion(q) (revolute: rotation q about the axis, prismatic: translation
@@ -312,7 +313,7 @@ def import_urdf(path: Path, spec: ImportSpec | None = None, sensor: SensorSpec |
         by_name = {j.name: j for j in joints}
 
     locked = _lock(spec, joints, by_name, path, notes)
-    _continuous_to_revolute(spec, joints, path, notes)
+    _movable_joints(spec, joints, path, notes)
 
     if sensor is not None:
         if sensor_link is None:
@@ -490,7 +491,9 @@ def _axis_norm(j: _Joint, path: Path) -> float:
     return norm
 
 
-def _continuous_to_revolute(spec: ImportSpec, joints: list[_Joint], path: Path, notes: list[str]) -> None:
+def _movable_joints(spec: ImportSpec, joints: list[_Joint], path: Path, notes: list[str]) -> None:
+    """Unit axes; continuous joints become revolute with spec.continuous_limits (effort, velocity kept,
+    0 = not stated); revolute and prismatic joints must have a <limit> with lower <= upper."""
     lo, hi = spec.continuous_limits
     for j in joints:
         if j.type in MOVABLE:
