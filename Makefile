@@ -8,7 +8,7 @@ VENV_STAMP := $(VENV)/.installed
 PYTHON3    ?= python3
 GEN        := generated/$(ROBOT)
 
-.PHONY: setup exporter generate check-generated inspect test demo scenarios bench clean
+.PHONY: setup exporter generate generate-all check-generated inspect test demo scenarios fuzz bench clean
 
 setup: $(VENV_STAMP)
 
@@ -36,6 +36,10 @@ check-generated: $(EXPORTER) | $(VENV_STAMP)
 	  diff -r generated/$$r build/regen/$$r && echo "generated/$$r is up to date" || exit 1; \
 	done
 
+# Every shipped robot (hicgen/robots/*/robot.toml).
+generate-all: $(EXPORTER) | $(VENV_STAMP)
+	@for r in $(SHIPPED); do $(PY) -m hicgen.cli generate --config hicgen/robots/$$r/robot.toml || exit 1; done
+
 inspect: $(EXPORTER) | $(VENV_STAMP)
 	$(PY) -m hicgen.cli inspect --config $(CONFIG) --report out/inspect/derivation.md
 
@@ -50,6 +54,12 @@ demo: $(VENV_STAMP)
 
 scenarios: $(VENV_STAMP)
 	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --out out/scenarios
+
+# The runtime's claims under adversarial inputs: ASan + UBSan (1e6 operations per robot), valgrind,
+# libFuzzer when clang is installed. A short version runs in `make test` (tests/test_fuzz.py).
+FUZZ_FLAGS ?=
+fuzz: $(VENV_STAMP)
+	$(PY) fuzz/run.py $(FUZZ_FLAGS)
 
 BENCH_FLAGS ?=
 

@@ -179,7 +179,7 @@ class Robot:
     def _robot_default(self, name: str) -> np.ndarray:
         dyn = self.imported.dynamics
         return {"tau_max": self.torque_limits, "q_min": self.q_lower, "q_max": self.q_upper, "qd_max": self.qd_limit,
-                "null_q": 0.5 * (self.q_lower + self.q_upper),
+                "null_q": self.q_home,
                 "joint_viscous": np.array([dyn.get(j, (0.0, 0.0))[0] for j in self.joint_names])}[name]
 
     def _params(self) -> dict[str, np.ndarray]:

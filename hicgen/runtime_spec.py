@@ -49,8 +49,7 @@ PARAMS: tuple[Param, ...] = (
     Param("K_f", 3, "m/(N s^2)", 0.0, 10.0, "direct force gain x, y, z"),
     Param("B_f", 3, "1/s", 0.0, 1e3, "force-loop velocity damping x, y, z"),
     # null space, joint posture task: gamma_0 = B (null_K (null_q - q) - null_D qd)
-    Param("null_q", "n", "rad", "q_lower", "q_upper", "posture the null space pulls toward (default: the middle "
-          "of the joint ranges)", origin="robot", null_task="posture"),
+    Param("null_q", "n", "rad", "q_lower", "q_upper", "posture the null space pulls toward (default: robot.q_home)", origin="robot", null_task="posture"),
     Param("null_K", "n", "1/s^2", 0.0, 1e3, "null-space posture stiffness (joint accelerations)", null_task="posture"),
     Param("null_D", "n", "1/s", 0.0, 1e2, "null-space joint damping", null_task="posture"),
     # null space, the seed's elbow task: link-4 altitude and link-5 third ZYX angle
@@ -82,6 +81,9 @@ PARAMS: tuple[Param, ...] = (
     Param("F_contact_max", 1, "N", 0.1, 1e4, "contact force reflex threshold (norm of the compensated force)"),
     Param("tau_contact_max", 1, "Nm", 0.01, 1e3, "contact torque reflex threshold (norm, at S)"),
     Param("F_des_max", 1, "N", 0.0, 1e3, "largest commanded force (norm of F_des)"),
+    Param("ref_x_max", 1, "m", 0.01, 100.0, "largest distance of x_des from the ws origin (angles: 4 pi)"),
+    Param("ref_xd_max", 1, "m/s, rad/s", 0.0, 100.0, "largest element of xd_des"),
+    Param("ref_xdd_max", 1, "m/s^2, rad/s^2", 0.0, 1e4, "largest element of xdd_des"),
     Param("ft_range", 6, "N, Nm", 1e-3, 1e5, "F/T measuring range: a reading at or beyond it is saturated"),
     Param("ft_jump_max", 6, "N, Nm", 1e-3, 1e5, "largest accepted change of the F/T reading per sample"),
     Param("ft_stale_samples", 1, "samples", 2.0, 1e4, "bit-identical consecutive readings that make the sensor stale"),
@@ -152,6 +154,8 @@ DIAGNOSTICS = (
     Field("q_rejected", 1, "uint32_t", "consecutive rejected q samples"),
     Field("ft_invalid", 1, "uint32_t", "consecutive invalid F/T samples"),
     Field("tare_remaining", 1, "uint32_t", "samples left in a running F/T re-tare"),
+    Field("have_state", 1, "uint32_t", "1 once a finite joint sample has been seen since init/clear_faults "
+                                        "(before that, braking has no state: zero torque)"),
     Field("q", "n", "double", "joint positions used by the last step (the sample, or the observer's prediction)"),
     Field("qd", "n", "double", "joint velocity estimate"),
     Field("tau", "n", "double", "last output torque"),
@@ -194,7 +198,7 @@ STATUS_BITS = (
     StatusBit("Q_INVALID", 3, "BRAKE", "non-finite q, or more than q_reject_max consecutive rejected samples"),
     StatusBit("JOINT_LIMIT", 4, "BRAKE", "q beyond [q_min - q_margin, q_max + q_margin]"),
     StatusBit("VELOCITY_LIMIT", 5, "BRAKE", "joint velocity estimate beyond qd_max"),
-    StatusBit("REF_INVALID", 6, "HOLD", "non-finite reference or approach target"),
+    StatusBit("REF_INVALID", 6, "HOLD", "reference non-finite or beyond ref_x_max, ref_xd_max, ref_xdd_max"),
     StatusBit("NO_TRAJECTORY", 7, "BRAKE", "approach step without approach_start"),
     StatusBit("FT_INVALID", 8, "RETRACT", "F/T reading invalid for more than ft_timeout_samples"),
     StatusBit("CONTACT_FORCE_LIMIT", 9, "RETRACT", "compensated contact force or torque beyond its limit"),

@@ -70,3 +70,19 @@ def hic_inputs_from_params(params: dict, null_task: str, q, qd, w_S, x_des, **re
     for k in null_inputs(null_task, len(q)):
         out[k] = params[k] if params[k].size > 1 else params[k][0]
     return out
+
+
+SHIPPED = sorted(p.parent.name for p in (ROOT / "hicgen/robots").glob("*/robot.toml"))
+_SHIPPED_CACHE: dict = {}
+
+
+@pytest.fixture(scope="session", params=SHIPPED)
+def shipped(request):
+    """(robot, controller) of every robot shipped in hicgen/robots, from its committed generated/ folder."""
+    from hicgen import load_controller
+
+    name = request.param
+    if name not in _SHIPPED_CACHE:
+        robot = Robot.load(ROOT / "hicgen/robots" / name / "robot.toml")
+        _SHIPPED_CACHE[name] = (robot, load_controller(ROOT / "generated" / name))
+    return _SHIPPED_CACHE[name]

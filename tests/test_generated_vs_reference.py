@@ -38,15 +38,19 @@ def random_hic_inputs(model, rng, cos_theta=None, null_task="elbow"):
     return kw
 
 
-def test_hic_tau_equals_reference_over_random_states(model, ctrl, ref):
-    """<= 1e-10 wherever J_S B^-1 J_S^T is not near-singular (cond <= 1e7); near the pivot guard both sides
-    lose digits in proportion to the conditioning, so there the bound is cond * eps (backward stability)."""
+def test_hic_tau_equals_reference_over_random_states(shipped):
+    """Every shipped robot: <= 1e-10 wherever J_S B^-1 J_S^T is not near-singular (cond <= 1e7); near the
+    pivot guard both sides lose digits in proportion to the conditioning, so there the bound is cond * eps
+    (backward stability)."""
+    robot, ctrl = shipped
+    model, ref = robot.model, ReferenceLaw(robot, gravity_in_law=ctrl.manifest["gravity_in_law"])
+    null_task = robot.cfg.null_space.task
     rng = np.random.default_rng(42)
     worst, worst_scaled, n_ill = {}, 0.0, 0
     for k in range(N_STATES):
-        kw = random_hic_inputs(model, rng)
+        kw = random_hic_inputs(model, rng, null_task=null_task)
         if k % 5 == 0:
-            kw = random_hic_inputs(model, rng, cos_theta=ctrl.law.hic_tau(**kw)["cos_theta"])
+            kw = random_hic_inputs(model, rng, cos_theta=ctrl.law.hic_tau(**kw)["cos_theta"], null_task=null_task)
         out, exp = ctrl.law.hic_tau(**kw), ref.hic_tau(**kw)
         cond = np.linalg.cond(np.linalg.inv(exp["Lambda_S"]))
         worst_scaled = max(worst_scaled, rel_err(out["tau"], exp["tau"]) / (cond * np.finfo(float).eps))
@@ -61,7 +65,9 @@ def test_hic_tau_equals_reference_over_random_states(model, ctrl, ref):
     assert worst_scaled < 1.0
 
 
-def test_approach_tau_equals_reference(model, ctrl, ref):
+def test_approach_tau_equals_reference(shipped):
+    robot, ctrl = shipped
+    model, ref = robot.model, ReferenceLaw(robot, gravity_in_law=ctrl.manifest["gravity_in_law"])
     rng = np.random.default_rng(3)
     n = model.nv
     for _ in range(200):
@@ -70,7 +76,9 @@ def test_approach_tau_equals_reference(model, ctrl, ref):
         assert rel_err(ctrl.law.approach_tau(**kw)["tau"], ref.approach_tau(**kw)) < TOL
 
 
-def test_ft_wrench_and_forward_kinematics_equal_reference(model, ctrl, ref):
+def test_ft_wrench_and_forward_kinematics_equal_reference(shipped):
+    robot, ctrl = shipped
+    model, ref = robot.model, ReferenceLaw(robot)
     rng = np.random.default_rng(4)
     for _ in range(200):
         q, w_meas, theta = random_q(model, rng), rng.normal(0, 10, 6), rng.normal(0, 1, 10)

@@ -5,7 +5,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import random_q, rel_err
+from conftest import EXPORTER, ROOT, SHIPPED, random_q, rel_err
+from hicgen.artifacts import ensure_primitives
+from hicgen.robot import Robot
 
 N_STATES = 60
 TOL = 1e-12
@@ -15,6 +17,28 @@ def load(primitives_dir, name):
     return ca.Function.load(str(primitives_dir / f"{name}.casadi"))
 
 
+@pytest.fixture(scope="module", params=SHIPPED)
+def each(request):
+    """(robot, primitives folder) of every shipped robot."""
+    robot = Robot.load(ROOT / "hicgen/robots" / request.param / "robot.toml")
+    return robot, ensure_primitives(robot, EXPORTER)[0]
+
+
+@pytest.fixture(scope="module")
+def model(each):
+    return each[0].model
+
+
+@pytest.fixture(scope="module")
+def cfg(each):
+    return each[0].cfg
+
+
+@pytest.fixture(scope="module")
+def primitives_dir(each):
+    return each[1]
+
+
 @pytest.fixture(scope="module")
 def states(model):
     rng = np.random.default_rng(20261213)
@@ -22,8 +46,8 @@ def states(model):
 
 
 @pytest.fixture(scope="module")
-def arm_model(robot):
-    return robot.arm_model
+def arm_model(each):
+    return each[0].arm_model
 
 
 @pytest.fixture(scope="module", params=["whole", "arm"])
@@ -68,10 +92,13 @@ def test_coriolis_and_gravity_equal_rnea(variant, model, primitives_dir, states)
         assert rel_err(np.array(C_qdot(q, v)).ravel(), c_ref) < TOL
 
 
-@pytest.mark.parametrize("frame_index", range(4))
-def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_dir, states, frame_index):
+def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_dir, states):
     """Every exported frame: S, E and the null-space frames."""
-    frame = cfg.exported_frames()[frame_index]
+    for frame in cfg.exported_frames():
+        _check_frame(frame, model, primitives_dir, states)
+
+
+def _check_frame(frame, model, primitives_dir, states):
     fid = model.getFrameId(frame)
     pose, J, Jdot_qdot = (load(primitives_dir, f"{k}_{frame}") for k in ("pose", "J", "Jdot_qdot"))
     data = model.createData()
@@ -100,7 +127,10 @@ def test_drift_equals_finite_difference_of_jacobian(cfg, primitives_dir, model, 
         assert rel_err(np.array(Jdot_qdot(q, v)).ravel(), fd) < 1e-7
 
 
-def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(robot, cfg, model, arm_model):
+def test_arm_model_is_the_whole_robot_minus_the_sensed_payload(robot):
+    """(The LWR4+, whose URDF holds the hand as one link; tests/test_urdf_import.py checks the same
+    split for the vendor robots whose sensor and tool come from the config.)"""
+    cfg, model, arm_model = robot.cfg, robot.model, robot.arm_model
     """Newton-Euler split at S: rnea_whole(q, v, a) = rnea_arm(q, v, a) + J_S^T W, W the wrench that moves
     the payload past S (its spatial inertia about S times S's acceleration, plus the velocity and gravity
     terms). That is what the F/T sensor measures besides the contact, so the HIC law uses the arm's M, C."""

@@ -172,6 +172,9 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->F_contact_max = 25.0;
   p->tau_contact_max = 5.0;
   p->F_des_max = 30.0;
+  p->ref_x_max = 2.0;
+  p->ref_xd_max = 2.0;
+  p->ref_xdd_max = 100.0;
   p->ft_range[0] = 290.0;
   p->ft_range[1] = 290.0;
   p->ft_range[2] = 580.0;
@@ -266,6 +269,12 @@ static const double lo_tau_contact_max[1] = { 0.01 };
 static const double hi_tau_contact_max[1] = { 1000.0 };
 static const double lo_F_des_max[1] = { 0.0 };
 static const double hi_F_des_max[1] = { 1000.0 };
+static const double lo_ref_x_max[1] = { 0.01 };
+static const double hi_ref_x_max[1] = { 100.0 };
+static const double lo_ref_xd_max[1] = { 0.0 };
+static const double hi_ref_xd_max[1] = { 100.0 };
+static const double lo_ref_xdd_max[1] = { 0.0 };
+static const double hi_ref_xdd_max[1] = { 10000.0 };
 static const double lo_ft_range[6] = { 0.001, 0.001, 0.001, 0.001, 0.001, 0.001 };
 static const double hi_ft_range[6] = { 100000.0, 100000.0, 100000.0, 100000.0, 100000.0, 100000.0 };
 static const double lo_ft_jump_max[6] = { 0.001, 0.001, 0.001, 0.001, 0.001, 0.001 };
@@ -512,6 +521,27 @@ const char *lwr4plus_bad_param(const lwr4plus_params *p, int *index) {
       return "F_des_max";
     }
   }
+  for (i = 0; i < 1; ++i) {
+    const double v = (&p->ref_x_max)[i];
+    if (!(v >= lo_ref_x_max[i] && v <= hi_ref_x_max[i])) {
+      if (index) *index = i;
+      return "ref_x_max";
+    }
+  }
+  for (i = 0; i < 1; ++i) {
+    const double v = (&p->ref_xd_max)[i];
+    if (!(v >= lo_ref_xd_max[i] && v <= hi_ref_xd_max[i])) {
+      if (index) *index = i;
+      return "ref_xd_max";
+    }
+  }
+  for (i = 0; i < 1; ++i) {
+    const double v = (&p->ref_xdd_max)[i];
+    if (!(v >= lo_ref_xdd_max[i] && v <= hi_ref_xdd_max[i])) {
+      if (index) *index = i;
+      return "ref_xdd_max";
+    }
+  }
   for (i = 0; i < 6; ++i) {
     const double v = (&p->ft_range[0])[i];
     if (!(v >= lo_ft_range[i] && v <= hi_ft_range[i])) {
@@ -586,6 +616,65 @@ const char *lwr4plus_bad_param(const lwr4plus_params *p, int *index) {
   return 0;
 }
 
+typedef struct { const char *name; size_t offset; int size; const double *lo, *hi; } param_info_t;
+static const param_info_t param_info_[] = {
+  { "dt", offsetof(lwr4plus_params, dt) / sizeof(double), 1, lo_dt, hi_dt },
+  { "velocity_cutoff_hz", offsetof(lwr4plus_params, velocity_cutoff_hz) / sizeof(double), 1, lo_velocity_cutoff_hz, hi_velocity_cutoff_hz },
+  { "K", offsetof(lwr4plus_params, K) / sizeof(double), 6, lo_K, hi_K },
+  { "D", offsetof(lwr4plus_params, D) / sizeof(double), 6, lo_D, hi_D },
+  { "c", offsetof(lwr4plus_params, c) / sizeof(double), 3, lo_c, hi_c },
+  { "K_f", offsetof(lwr4plus_params, K_f) / sizeof(double), 3, lo_K_f, hi_K_f },
+  { "B_f", offsetof(lwr4plus_params, B_f) / sizeof(double), 3, lo_B_f, hi_B_f },
+  { "null_k_z", offsetof(lwr4plus_params, null_k_z) / sizeof(double), 1, lo_null_k_z, hi_null_k_z },
+  { "null_k_att", offsetof(lwr4plus_params, null_k_att) / sizeof(double), 1, lo_null_k_att, hi_null_k_att },
+  { "null_k_d", offsetof(lwr4plus_params, null_k_d) / sizeof(double), 1, lo_null_k_d, hi_null_k_d },
+  { "null_z_offset", offsetof(lwr4plus_params, null_z_offset) / sizeof(double), 1, lo_null_z_offset, hi_null_z_offset },
+  { "null_phi_des", offsetof(lwr4plus_params, null_phi_des) / sizeof(double), 1, lo_null_phi_des, hi_null_phi_des },
+  { "approach_K_p", offsetof(lwr4plus_params, approach_K_p) / sizeof(double), 7, lo_approach_K_p, hi_approach_K_p },
+  { "approach_K_d", offsetof(lwr4plus_params, approach_K_d) / sizeof(double), 7, lo_approach_K_d, hi_approach_K_d },
+  { "ft_cutoff_hz", offsetof(lwr4plus_params, ft_cutoff_hz) / sizeof(double), 1, lo_ft_cutoff_hz, hi_ft_cutoff_hz },
+  { "tau_rate_max", offsetof(lwr4plus_params, tau_rate_max) / sizeof(double), 1, lo_tau_rate_max, hi_tau_rate_max },
+  { "tau_max", offsetof(lwr4plus_params, tau_max) / sizeof(double), 7, lo_tau_max, hi_tau_max },
+  { "cos_min", offsetof(lwr4plus_params, cos_min) / sizeof(double), 1, lo_cos_min, hi_cos_min },
+  { "pivot_min", offsetof(lwr4plus_params, pivot_min) / sizeof(double), 1, lo_pivot_min, hi_pivot_min },
+  { "mu_fallback", offsetof(lwr4plus_params, mu_fallback) / sizeof(double), 1, lo_mu_fallback, hi_mu_fallback },
+  { "s_rate", offsetof(lwr4plus_params, s_rate) / sizeof(double), 1, lo_s_rate, hi_s_rate },
+  { "safe_damping", offsetof(lwr4plus_params, safe_damping) / sizeof(double), 1, lo_safe_damping, hi_safe_damping },
+  { "joint_viscous", offsetof(lwr4plus_params, joint_viscous) / sizeof(double), 7, lo_joint_viscous, hi_joint_viscous },
+  { "q_min", offsetof(lwr4plus_params, q_min) / sizeof(double), 7, lo_q_min, hi_q_min },
+  { "q_max", offsetof(lwr4plus_params, q_max) / sizeof(double), 7, lo_q_max, hi_q_max },
+  { "q_margin", offsetof(lwr4plus_params, q_margin) / sizeof(double), 1, lo_q_margin, hi_q_margin },
+  { "qd_max", offsetof(lwr4plus_params, qd_max) / sizeof(double), 7, lo_qd_max, hi_qd_max },
+  { "q_jump_max", offsetof(lwr4plus_params, q_jump_max) / sizeof(double), 1, lo_q_jump_max, hi_q_jump_max },
+  { "q_reject_max", offsetof(lwr4plus_params, q_reject_max) / sizeof(double), 1, lo_q_reject_max, hi_q_reject_max },
+  { "F_contact_max", offsetof(lwr4plus_params, F_contact_max) / sizeof(double), 1, lo_F_contact_max, hi_F_contact_max },
+  { "tau_contact_max", offsetof(lwr4plus_params, tau_contact_max) / sizeof(double), 1, lo_tau_contact_max, hi_tau_contact_max },
+  { "F_des_max", offsetof(lwr4plus_params, F_des_max) / sizeof(double), 1, lo_F_des_max, hi_F_des_max },
+  { "ref_x_max", offsetof(lwr4plus_params, ref_x_max) / sizeof(double), 1, lo_ref_x_max, hi_ref_x_max },
+  { "ref_xd_max", offsetof(lwr4plus_params, ref_xd_max) / sizeof(double), 1, lo_ref_xd_max, hi_ref_xd_max },
+  { "ref_xdd_max", offsetof(lwr4plus_params, ref_xdd_max) / sizeof(double), 1, lo_ref_xdd_max, hi_ref_xdd_max },
+  { "ft_range", offsetof(lwr4plus_params, ft_range) / sizeof(double), 6, lo_ft_range, hi_ft_range },
+  { "ft_jump_max", offsetof(lwr4plus_params, ft_jump_max) / sizeof(double), 6, lo_ft_jump_max, hi_ft_jump_max },
+  { "ft_stale_samples", offsetof(lwr4plus_params, ft_stale_samples) / sizeof(double), 1, lo_ft_stale_samples, hi_ft_stale_samples },
+  { "ft_timeout_samples", offsetof(lwr4plus_params, ft_timeout_samples) / sizeof(double), 1, lo_ft_timeout_samples, hi_ft_timeout_samples },
+  { "retract_distance", offsetof(lwr4plus_params, retract_distance) / sizeof(double), 1, lo_retract_distance, hi_retract_distance },
+  { "retract_time", offsetof(lwr4plus_params, retract_time) / sizeof(double), 1, lo_retract_time, hi_retract_time },
+  { "contact_lost_force", offsetof(lwr4plus_params, contact_lost_force) / sizeof(double), 1, lo_contact_lost_force, hi_contact_lost_force },
+  { "contact_lost_time", offsetof(lwr4plus_params, contact_lost_time) / sizeof(double), 1, lo_contact_lost_time, hi_contact_lost_time },
+  { "theta_ft", offsetof(lwr4plus_params, theta_ft) / sizeof(double), 10, lo_theta_ft, hi_theta_ft },
+};
+
+int lwr4plus_param_count(void) { return (int)(sizeof param_info_ / sizeof param_info_[0]); }
+
+const char *lwr4plus_param_info(int i, size_t *offset, int *size, const double **lower, const double **upper) {
+  if (i < 0 || i >= lwr4plus_param_count()) return 0;
+  if (offset) *offset = param_info_[i].offset;
+  if (size) *size = param_info_[i].size;
+  if (lower) *lower = param_info_[i].lo;
+  if (upper) *upper = param_info_[i].hi;
+  return param_info_[i].name;
+}
+
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
@@ -630,8 +719,8 @@ uint32_t lwr4plus_init(lwr4plus_controller *c, const lwr4plus_params *p, const d
   }
   s->p = *p;
   derive(s);
-  for (i = 0; i < NJ; ++i)
-    s->tau_prev[i] = (tau_last && isfinite(tau_last[i])) ? clamp(tau_last[i], -p->tau_max[i], p->tau_max[i]) : 0.0;
+  for (i = 0; i < NJ; ++i) /* the rate limit starts from the torque commanded now (within the robot's limits) */
+    s->tau_prev[i] = (tau_last && isfinite(tau_last[i])) ? clamp(tau_last[i], -hi_tau_max[i], hi_tau_max[i]) : 0.0;
   memcpy(s->d.tau, s->tau_prev, sizeof s->d.tau);
   s->initialized = 1;
   return 0;
@@ -909,6 +998,7 @@ static uint32_t finish(state_t *s, double tau[NJ], uint32_t st, int braking) {
   s->d.q_rejected = s->q_rejected;
   s->d.ft_invalid = s->ft_invalid;
   s->d.tare_remaining = s->tare_remaining;
+  s->d.have_state = (uint32_t)s->have_q;
   memcpy(s->d.q, s->q_used, sizeof s->d.q);
   memcpy(s->d.qd, s->qd_hat, sizeof s->d.qd);
   memcpy(s->d.s, s->s, sizeof s->d.s);
@@ -992,6 +1082,19 @@ uint32_t lwr4plus_step_approach(lwr4plus_controller *c, const double q[NJ], cons
   return st;
 }
 
+/* A reference is finite, x_des within ref_x_max of the ws origin (angles within 4 pi), rates and
+ * accelerations within ref_xd_max and ref_xdd_max. */
+static int plausible_ref(const state_t *s, const lwr4plus_hic_ref *ref) {
+  int i;
+  if (ref == 0 || !all_finite((const double *)ref, (int)(sizeof *ref / sizeof(double)))) return 0;
+  if (norm3(ref->x_des) > s->p.ref_x_max) return 0;
+  for (i = 0; i < 6; ++i) {
+    if (i >= 3 && fabs(ref->x_des[i]) > 4.0 * 3.14159265358979323846) return 0;
+    if (fabs(ref->xd_des[i]) > s->p.ref_xd_max || fabs(ref->xdd_des[i]) > s->p.ref_xdd_max) return 0;
+  }
+  return 1;
+}
+
 /* The reference of HOLD / RETRACT: the pose at the reaction's start, moving retract_distance up the
  * table normal (ws z) with a quintic time scaling for RETRACT; position control on every axis. */
 static void reaction_ref(state_t *s, lwr4plus_hic_ref *r) {
@@ -1024,7 +1127,7 @@ uint32_t lwr4plus_step_hic(lwr4plus_controller *c, const double q[NJ], const dou
   }
   st |= observe_q(s, q);
   st |= observe_ft(s, w_meas, &fresh);
-  if (ref == 0 || !all_finite((const double *)ref, (int)(sizeof *ref / sizeof(double)))) {
+  if (!plausible_ref(s, ref)) {
     st |= HICGEN_REF_INVALID;
   } else if (norm3(ref->F_des) > s->p.F_des_max) {
     st |= HICGEN_F_DES_LIMIT;
@@ -1132,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "8f30433cce51414fcab5663f2ebab3ca"; }
+const char *lwr4plus_build_id(void) { return "36ddc0024ef9541f26f4030afc9288f7"; }

@@ -117,7 +117,9 @@ def _ws_to_b(cfg: RobotConfig, ws_p) -> np.ndarray:
 
 def _robot_spec(cfg: RobotConfig) -> mujoco.MjSpec:
     """The URDF as an MjSpec: no body fusion, URDF inertials only, base at the world origin."""
-    spec = mujoco.MjSpec.from_file(str(cfg.urdf))
+    from hicgen.model import robot_of
+
+    spec = mujoco.MjSpec.from_string(robot_of(cfg).urdf_text)  # the imported text the law is derived from
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = False  # the URDF loader's default would drop the link capsules
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
