@@ -100,7 +100,7 @@ class Simulation:
             self.data.ctrl[:] = tau
             self._record(phase, q, w, tau, status, ref)
             for _ in range(self.decimation):
-                mujoco.mj_step(self.model, self.data)
+                twin.physics_step(self.model, self.data)  # table friction from the actual normal force
             self.t = start + (k + 1) * dt
         self.snapshots[phase] = self.data.qpos.copy()
 
