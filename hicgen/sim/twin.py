@@ -189,6 +189,19 @@ def ft_reading_to_w_meas(force: np.ndarray, torque: np.ndarray) -> np.ndarray:
     return -np.concatenate([force, torque])
 
 
+def payload_body_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Bodies past the F/T sensor (the body of FT_SITE and its subtree): the payload the sensor weighs."""
+    root = int(model.site_bodyid[model.site(FT_SITE).id])
+    out = []
+    for b in range(model.nbody):
+        a = b
+        while a not in (0, root):
+            a = int(model.body_parentid[a])
+        if a == root:
+            out.append(b)
+    return np.array(out, dtype=int)
+
+
 def object_body_id(model: mujoco.MjModel) -> int:
     """Body id of the thin object."""
     return model.body(OBJECT_BODY).id
