@@ -201,7 +201,7 @@ def _add_looks(spec: mujoco.MjSpec, cfg: RobotConfig, scene: SceneParams, floor_
     spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
                      rgb1=[0.32, 0.34, 0.37], rgb2=[0.26, 0.28, 0.31], mark=mujoco.mjtMark.mjMARK_EDGE,
                      markrgb=[0.5, 0.5, 0.5], width=300, height=300)
-    floor_mat = spec.add_material(name="floor", texrepeat=[8.0, 8.0], texuniform=True, reflectance=0.1)
+    floor_mat = spec.add_material(name="floor", texrepeat=[8.0, 8.0], texuniform=True, reflectance=0.0)
     floor_mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
     spec.add_material(name="table", rgba=[0.72, 0.62, 0.48, 1.0], specular=0.2, shininess=0.2)
     spec.add_material(name="object", rgba=[0.15, 0.35, 0.85, 1.0], specular=0.5, shininess=0.5)
@@ -218,20 +218,20 @@ def _add_looks(spec: mujoco.MjSpec, cfg: RobotConfig, scene: SceneParams, floor_
     spec.visual.headlight.diffuse = [0.35, 0.35, 0.35]
     spec.visual.global_.azimuth, spec.visual.global_.elevation = 135.0, -25.0
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 1280, 960
-    spec.visual.quality.shadowsize = 4096
+    spec.visual.quality.shadowsize = 2048
     spec.stat.center = ws_to_b(cfg, (0.0, 0.0, 0.25)).tolist()
     spec.stat.extent = 0.8
-    # EDGE_CAMERA: beside the table, level with it, looking along the border (-y_ws) slightly down
+    # EDGE_CAMERA: beside the table, a little above it, looking along the border (+y_ws) slightly down
     edge = (scene.table_edge_x_ws, scene.table_center_y_ws, scene.table_height_offset)
     R = b_R_ws(cfg)
-    eye = ws_to_b(cfg, (edge[0] + 0.12, edge[1] - 0.75, edge[2] + 0.28))
-    target = ws_to_b(cfg, (edge[0] - 0.08, edge[1], edge[2] + 0.05))
+    eye = ws_to_b(cfg, (edge[0] + 0.10, edge[1] - 0.70, edge[2] + 0.20))
+    target = ws_to_b(cfg, (edge[0] - 0.04, edge[1], edge[2] + 0.08))
     fwd = (target - eye) / np.linalg.norm(target - eye)
     x_cam = np.cross(fwd, R[:, 2])
     x_cam /= np.linalg.norm(x_cam)
     y_cam = np.cross(x_cam, fwd)
     world.add_camera(name=EDGE_CAMERA, pos=eye.tolist(), quat=quat(np.column_stack([x_cam, y_cam, -fwd])).tolist(),
-                     fovy=50.0)
+                     fovy=45.0)
 
 
 def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcomp: bool = False) -> mujoco.MjSpec:
