@@ -1,0 +1,127 @@
+"""Offscreen pictures and run videos render (in a subprocess: MUJOCO_GL must be set before mujoco is
+imported), and the viewer says clearly when there is no display."""
+
+from __future__ import annotations
+
+import ctypes.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from hicgen.config import load_robot_config
+from hicgen.sim import render, twin
+from tests.conftest import CONFIG, ROOT
+
+GL = "osmesa" if ctypes.util.find_library("OSMesa") else "egl"  # as the Makefile chooses
+
+
+def run_offscreen(code: str) -> dict:
+    """Run `code` (which prints one JSON line last) with an offscreen GL backend."""
+    env = {**os.environ, "MUJOCO_GL": GL}
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def synthetic_log(path, n=600, dt=1e-3):
+    """A 0.6 s log: q_home with a small joint motion, a force ramp, two phases, the object still."""
+    cfg = load_robot_config(CONFIG)
+    t = np.arange(n) * dt
+    q = np.array(cfg.q_home) + 0.05 * np.sin(2 * np.pi * t)[:, None] * np.eye(7)[1]
+    np.savez(path, t=t, q=q, F_contact=np.linspace(0, 5, n), object=np.zeros((n, 4)),
+             F_des=np.c_[np.zeros((n, 2)), -np.linspace(0, 5, n)], phase=np.where(t < 0.3, "touch", "press"))
+    return path
+
+
+def test_task_picture_is_lit_and_shows_the_scene(tmp_path):
+    r = run_offscreen(f"""
+        import json, numpy as np
+        from hicgen.config import load_robot_config
+        from hicgen.sim import render, twin
+        cfg = load_robot_config({str(CONFIG)!r})
+        model = twin.build_model(cfg)
+        q = render.full_qpos(model, cfg.q_home)
+        img = render.render_frames(model, [q], size=(300, 400))[0]
+        p = render.task_picture(model, [("a", q), ("b", q)], {str(tmp_path / 'task.png')!r}, size=(300, 400))
+        print(json.dumps(dict(shape=img.shape, mean=float(img.mean()), dark=float((img.max(axis=2) < 20).mean()),
+                              colours=int(len(np.unique(img.reshape(-1, 3)[::7], axis=0))), png=str(p))))
+    """)
+    assert r["shape"] == [300, 400, 3]
+    assert r["mean"] > 60 and r["dark"] < 0.05  # lit, with sky and floor: not capsules on black
+    assert r["colours"] > 200
+    from PIL import Image
+
+    assert Image.open(r["png"]).size == (800, 360)  # two 400 px columns, one 300 px row + title room
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_replay_writes_a_video_of_the_run(tmp_path, suffix):
+    log = synthetic_log(tmp_path / "log.npz")
+    video = tmp_path / f"run{suffix}"
+    code = f"""
+        import json
+        from hicgen.config import load_robot_config
+        from hicgen.sim.replay import replay
+        try:
+            r = replay(load_robot_config({str(CONFIG)!r}), {str(log)!r}, {str(video)!r}, fps=30, size=(240, 320))
+        except RuntimeError as exc:
+            r = dict(error=str(exc))
+        print(json.dumps(r))
+    """
+    r = run_offscreen(code)
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        assert "ffmpeg" in r["error"]  # says what is missing instead of failing obscurely
+        return
+    assert r["frames"] == 18 and video.stat().st_size > 1000  # 0.6 s at 30 fps
+    if suffix == ".gif":
+        from PIL import Image
+
+        im = Image.open(video)
+        assert im.n_frames == 18 and im.size == (320, 240 + 190)
+    elif shutil.which("ffprobe"):
+        probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+                                "stream=nb_read_frames,width,height", "-of", "json", str(video)],
+                               capture_output=True, text=True, check=True)
+        s = json.loads(probe.stdout)["streams"][0]
+        assert (int(s["nb_read_frames"]), s["width"], s["height"]) == (18, 320, 240 + 190)
+
+
+def test_replay_names_a_missing_log_array(tmp_path):
+    from hicgen.sim.replay import load_log
+
+    np.savez(tmp_path / "bad.npz", t=np.zeros(3))
+    with pytest.raises(ValueError, match="no array 'q'"):
+        load_log(tmp_path / "bad.npz")
+
+
+def test_view_without_a_display_says_so(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    with pytest.raises(RuntimeError, match="no display"):
+        render.view(load_robot_config(CONFIG))
+
+
+def test_object_pose_round_trips_through_its_planar_joints():
+    """render.object_qpos puts the object where the log says (ws x, y, yaw)."""
+    import mujoco
+
+    cfg = load_robot_config(CONFIG)
+    scene = twin.SceneParams()
+    model = twin.build_model(cfg, scene)
+    data = mujoco.MjData(model)
+    pose = np.array([0.08, -0.02, scene.object_size[2] / 2, 0.3])
+    data.qpos[:] = render.full_qpos(model, cfg.q_home, render.object_qpos(scene, pose))
+    mujoco.mj_forward(model, data)
+    R = twin.b_R_ws(cfg)
+    b = model.body(twin.OBJECT_BODY).id
+    p = R.T @ (data.xpos[b] - np.array(cfg.frames.b_p_ws))
+    m = R.T @ data.xmat[b].reshape(3, 3)
+    np.testing.assert_allclose(np.r_[p, np.arctan2(m[1, 0], m[0, 0])], pose, atol=1e-12)
