@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import mujoco
@@ -419,11 +420,12 @@ def test_stiffness_scale_scales_the_measured_contact_stiffness(cfg):
         assert k_s / k_1 == pytest.approx(scale, rel=0.05), (scale, k_s / k_1)
 
 
-def test_contact_forces_sign_and_balance_while_pressing(cfg):
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+def test_contact_forces_sign_and_balance_while_pressing(cfg, cone):
     """Pressing 10 N at rest: the hand pushes the object down (ws z < 0) with the normal force it
     reports, the table carries that plus the object's weight, nothing touches the table but the object."""
-    scene = twin.SceneParams()
-    model, data = twin.build_model(cfg, scene), None
+    scene = twin.SceneParams(cone=cone)
+    model = twin.build_model(cfg, scene)
     data = mujoco.MjData(model)
     ctrl = twin.PressController(cfg, model)
     data.qpos[twin.joint_qpos_adr(model)] = twin.press_start_q(cfg, scene)
@@ -438,3 +440,9 @@ def test_contact_forces_sign_and_balance_while_pressing(cfg):
     assert np.linalg.norm(cf.hand_object_ws[:2]) < 0.05 * cf.hand_object
     assert cf.object_table == pytest.approx(cf.hand_object + scene.object_mass * 9.81, rel=1e-9)
     assert cf.hand_table == 0.0 and cf.links_table == 0.0
+    # the fast path (forces read from efc_force) equals MuJoCo's mj_contactForce
+    ids = twin._ids(model)
+    rows = list(range(data.ncon))
+    assert ids.efc_direct == (cone == "elliptic") and rows
+    np.testing.assert_array_equal(twin._frame_forces(model, data, ids, rows),
+                                  twin._frame_forces(model, data, dataclasses.replace(ids, efc_direct=False), rows))

@@ -75,6 +75,7 @@ class _Ids:
     ws_R_table: np.ndarray  # table axes in world (= ws axes)
     g_n: float              # gravity along -z_table (m/s^2)
     frictionloss: np.ndarray  # view of model.dof_frictionloss
+    efc_direct: bool        # elliptic cones, condim 3 everywhere: contact forces read from efc_force
 
 
 _IDS: "weakref.WeakKeyDictionary[mujoco.MjModel, _Ids]" = weakref.WeakKeyDictionary()
@@ -96,39 +97,81 @@ def _ids(model: mujoco.MjModel) -> _Ids:
         ids = _Ids(pad=frozenset(gid(g) for g in PAD_CONTACT_GEOMS), obj_geom=gid(OBJECT_GEOM),
                    table_geom=gid(TABLE_GEOM), link_geoms=links, obj_body=obj,
                    obj_dof=int(model.body_dofadr[obj]), mu=float(mu), r_yaw=float(r_yaw), ws_R_table=R,
-                   g_n=-float(model.opt.gravity @ R[:, 2]), frictionloss=model.dof_frictionloss)
+                   g_n=-float(model.opt.gravity @ R[:, 2]), frictionloss=model.dof_frictionloss,
+                   efc_direct=bool(model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and np.all(model.pair_dim == 3)
+                                   and np.all(model.geom_condim[model.geom_contype != 0] == 3)
+                                   and np.all(model.geom_condim[model.geom_conaffinity != 0] == 3)))
         _IDS[model] = ids
     return ids
+
+
+def _frame_forces(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids", rows: list[int]) -> list[list[float]]:
+    """[fn, f1, f2] of those contacts in their frames, as mj_contactForce gives them; read straight
+    from efc_force when the cone is elliptic and every contact has condim 3 (stored in that order)."""
+    if ids.efc_direct:
+        adr, ef = data.contact.efc_address, data.efc_force
+        return [ef[int(adr[i]):int(adr[i]) + 3].tolist() for i in rows]
+    f6, out = np.zeros(6), []
+    for i in rows:
+        mujoco.mj_contactForce(model, data, i, f6)
+        out.append(f6[:3].tolist())
+    return out
 
 
 def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
     """Contact forces of the current contact set (those of the last mj_forward / mj_step)."""
     ids = _ids(model)
-    f6, f_ho = np.zeros(6), np.zeros(3)
     hand_object = hand_table = 0.0
+    f_ho = [0.0, 0.0, 0.0]  # world axes
     per_link: dict[int, float] = {}
-    obj, table, pad = ids.obj_geom, ids.table_geom, ids.pad
-    for i, (g1, g2) in enumerate(data.contact.geom[: data.ncon].tolist()):
+    obj, table, pad, links = ids.obj_geom, ids.table_geom, ids.pad, ids.link_geoms
+    con = data.contact
+    rows, kinds = [], []
+    for i, (g1, g2) in enumerate(con.geom.tolist() if data.ncon else ()):
         if g1 in pad or g2 in pad:
-            if obj in (g1, g2):
-                mujoco.mj_contactForce(model, data, i, f6)
-                hand_object += f6[0]
-                f_on_2 = f6[:3] @ data.contact.frame[i].reshape(3, 3)  # force geom1 exerts on geom2, world
-                f_ho += f_on_2 if g2 == obj else -f_on_2
-            elif table in (g1, g2):
-                mujoco.mj_contactForce(model, data, i, f6)
-                hand_table += f6[0]
-        elif table in (g1, g2):
+            if g2 == obj or g1 == obj:
+                rows.append(i)
+                kinds.append(1.0 if g2 == obj else -1.0)  # the force acts on geom2 along the frame
+            elif g1 == table or g2 == table:
+                rows.append(i)
+                kinds.append("table")
+        elif g1 == table or g2 == table:
             link = g1 if g2 == table else g2
-            if link in ids.link_geoms:
-                mujoco.mj_contactForce(model, data, i, f6)
-                body = int(model.geom_bodyid[link])
-                per_link[body] = per_link.get(body, 0.0) + f6[0]
-    weight = model.body_mass[ids.obj_body] * model.opt.gravity
-    object_table = max(0.0, -float((weight + f_ho) @ ids.ws_R_table[:, 2]))
-    return ContactForces(hand_object=max(0.0, hand_object), hand_table=max(0.0, hand_table),
-                         object_table=object_table, links_table=max(per_link.values(), default=0.0),
-                         hand_object_ws=ids.ws_R_table.T @ f_ho)
+            if link in links:
+                rows.append(i)
+                kinds.append(int(model.geom_bodyid[link]))
+    if rows:
+        frames = con.frame
+        for i, kind, (fn, f1, f2) in zip(rows, kinds, _frame_forces(model, data, ids, rows)):
+            if isinstance(kind, float):
+                hand_object += fn
+                n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[i].tolist()
+                f_ho[0] += kind * (fn * n0 + f1 * t0 + f2 * u0)
+                f_ho[1] += kind * (fn * n1 + f1 * t1 + f2 * u1)
+                f_ho[2] += kind * (fn * n2 + f1 * t2 + f2 * u2)
+            elif kind == "table":
+                hand_table += fn
+            else:
+                per_link[kind] = per_link.get(kind, 0.0) + fn
+    f_ho = np.array(f_ho)
+    object_table = max(0.0, float(model.body_mass[ids.obj_body]) * ids.g_n - float(f_ho @ ids.ws_R_table[:, 2]))
+    return ContactForces(hand_object=max(0.0, hand_object), hand_table=max(0.0, hand_table), object_table=object_table,
+                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ids.ws_R_table.T @ f_ho)
+
+
+def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """N on the table under the object: m g + the pad-object normal forces (the object's top face is
+    parallel to the table, so the contact normals are the table normal; = contact_forces().object_table
+    up to the friction forces' projection on a tilted contact)."""
+    ids = _ids(model)
+    n = float(model.body_mass[ids.obj_body]) * ids.g_n
+    if data.ncon:
+        obj, pad = ids.obj_geom, ids.pad
+        rows = [i for i, (g1, g2) in enumerate(data.contact.geom.tolist())
+                if (g1 == obj and g2 in pad) or (g2 == obj and g1 in pad)]
+        if rows:
+            n += sum(f[0] for f in _frame_forces(model, data, ids, rows))
+    return n
 
 
 def set_table_friction(model: mujoco.MjModel, normal_force: float) -> None:
@@ -137,20 +180,6 @@ def set_table_friction(model: mujoco.MjModel, normal_force: float) -> None:
     f, fl, a = ids.mu * max(0.0, float(normal_force)), ids.frictionloss, ids.obj_dof
     fl[a] = fl[a + 1] = f
     fl[a + 2] = f * ids.r_yaw
-
-
-def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    """N on the table under the object: m g + the pad-object normal forces (the object's top face is
-    parallel to the table, so the contact normals are the table normal; = contact_forces().object_table)."""
-    ids = _ids(model)
-    n = model.body_mass[ids.obj_body] * ids.g_n
-    if data.ncon:
-        f6, obj, pad = np.zeros(6), ids.obj_geom, ids.pad
-        for i, (g1, g2) in enumerate(data.contact.geom[: data.ncon].tolist()):
-            if (g1 == obj and g2 in pad) or (g2 == obj and g1 in pad):
-                mujoco.mj_contactForce(model, data, i, f6)
-                n += f6[0]
-    return n
 
 
 def physics_step(model: mujoco.MjModel, data: mujoco.MjData) -> None:
