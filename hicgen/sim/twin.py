@@ -11,8 +11,10 @@ previous physics step (one step, 1 ms, old: the constraint solve that gives N al
 
 contact_forces: normal forces (N, >= 0) hand-object, hand-table, object-table (N above) and the
 largest per-link normal force of a robot link capsule on the table, plus the force vector the hand
-exerts on the object in ws axes (from mj_contactForce: the contact frame's normal points from geom1 to
-geom2 and the force acts on geom2 along it).
+exerts on the object in ws axes (contact-frame forces as mj_contactForce gives them, read from
+efc_force for elliptic cones; the frame's normal points from geom1 to geom2 and the force acts on
+geom2 along it). Ids, mu and r are resolved once per model (a weak-keyed cache).
+Cost on this machine with 4 pad contacts: physics_step ~ mj_step + 7 us, contact_forces ~ 18 us.
 
 Contact stiffness (measure_contact_stiffness, hand pressing the object with known forces 5..20 N, E
 height at rest): k_e = 1.47e4 N/m, linear to 1e-4, the same at dt = 1 ms and 0.5 ms (a stiff rubber
