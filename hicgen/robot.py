@@ -49,6 +49,14 @@ class Robot:
 
     def __init__(self, cfg: RobotConfig):
         self.cfg = cfg
+        if cfg.sensor_spec is None:  # S must then be a link of the vendor file: say which field names it
+            try:
+                links = {link.get("name") for link in ET.parse(cfg.urdf).getroot().findall("link")}
+            except ET.ParseError as exc:
+                raise ConfigError(f"{cfg.urdf}: not a valid URDF: {exc}") from None
+            if cfg.frames.sensor not in links:
+                raise ConfigError(f"{cfg.path}: field 'frames.sensor': frame {cfg.frames.sensor!r} not found in "
+                                  f"{cfg.urdf.name} (or add a [sensor] table to create it)")
         try:
             self.imported = urdf_import.import_urdf(cfg.urdf, cfg.import_spec, cfg.sensor_spec, cfg.tool_spec,
                                                     cfg.frames.sensor)

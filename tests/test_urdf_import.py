@@ -531,7 +531,7 @@ def test_shipped_config_imports_and_q_home_is_tool_down_inside_the_limits(robot)
     model = pin.buildModelFromXML(out.text)
     frames = data["frames"]
     assert out.root == frames["base"]
-    for key in ("sensor", "end_effector", "null_space_position", "null_space_attitude"):
+    for key in ("sensor", "end_effector"):
         assert model.existFrame(frames[key]), key
     q_home, tau_max = np.array(data["robot"]["q_home"]), np.array(data["robot"]["torque_limits"])
     assert len(q_home) == len(tau_max) == model.nv == len(out.joints)

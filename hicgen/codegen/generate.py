@@ -24,6 +24,7 @@ import pinocchio as pin
 from hicgen import __version__, runtime_spec
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.robot import Robot
+from hicgen.scene import write_scene
 from hicgen.symbolic import derivation
 from hicgen.symbolic.derivation import Derivation
 
@@ -191,8 +192,6 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
         for tpl, target in (("runtime.h.j2", f"{P}.h"), ("runtime.c.j2", f"{P}.c")):
             (tmp / target).write_text(env.get_template(tpl).render(**ctx))
         # the MuJoCo twin, for a user's viewer (the sim rebuilds it exactly)
-        from hicgen.sim.twin import write_scene
-
         write_scene(cfg, tmp / "scene.xml")
 
         manifest = dict(
