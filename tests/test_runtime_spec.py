@@ -106,3 +106,14 @@ def test_model_bounds_are_resolved_per_robot(shipped, field):
         assert spec["tau_max"]["upper"] == list(robot.torque_limits)
     else:
         assert spec["K"]["upper"] == [1e5] * 6
+
+
+def test_docs_runtime_lists_every_status_bit_with_its_reaction():
+    from conftest import ROOT
+
+    text = (ROOT / "docs/runtime.md").read_text()
+    rows = dict((int(b), (n, k)) for b, n, k in re.findall(r"^\| (\d+) \| (\w+) \| ([^|]+) \|$", text, re.M))
+    assert set(rows) == {b.bit for b in runtime_spec.STATUS_BITS}
+    for b in runtime_spec.STATUS_BITS:
+        name, kind = rows[b.bit]
+        assert name == b.name and (b.reaction is None or f"({b.reaction})" in kind), (b, rows[b.bit])
