@@ -558,3 +558,32 @@ def test_reference_is_independent_of_the_symbolic_pipeline():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_posture_null_space_moves_the_joints_but_not_the_hand():
+    """The joint-centring task of a 7-joint vendor arm (Panda): gamma_0 = B (K (q_null - q) - D qd)
+    projected by I - J_S^T Jbar_S^T gives q'' = (I - Jbar_S J_S)(K (q_null - q) - D qd) on the arm the
+    law inverts, so J_S q'' = 0 while the joints move."""
+    robot = Robot.load(CONFIG.parents[1] / "panda/robot.toml")
+    ref = ReferenceLaw(robot)
+    m, d = ref.arm_model, ref.arm_model.createData()
+    rng = np.random.default_rng(12)
+    worst, n = 0.0, robot.n
+    for _ in range(30):
+        q = rng.uniform(robot.q_lower + 0.3, robot.q_upper - 0.3)
+        qd = rng.normal(0, 0.3, n)
+        null = dict(null_q=robot.q_home, null_K=rng.uniform(5, 20, n), null_D=rng.uniform(1, 5, n))
+        kw = dict(q=q, qd=qd, w_S=np.zeros(6), x_des=np.zeros(6), xd_des=np.zeros(6), xdd_des=np.zeros(6),
+                  F_des=np.zeros(3), s=np.zeros(3), K=np.full(6, 100.0), D=np.full(6, 20.0), c=np.zeros(3),
+                  K_f=np.zeros(3), B_f=np.zeros(3), mu=0.0, cos_min=COS_MIN)
+        out = ref.law(**kw, **null)
+        off = ref.law(**kw, null_q=robot.q_home, null_K=np.zeros(n), null_D=np.zeros(n))
+        tau_N = out["tau"] - off["tau"]
+        B = np.triu(pin.crba(m, d, q)) + np.triu(pin.crba(m, d, q), 1).T
+        assert np.allclose(out["gamma_0"], B @ (null["null_K"] * (robot.q_home - q) - null["null_D"] * qd))
+        qdd = np.array(pin.aba(m, d, q, qd, tau_N + pin.nonLinearEffects(m, d, q, qd)))  # = B^-1 tau_N
+        J_S = pin.computeFrameJacobian(m, d, q, ref.id_S, LWA)
+        assert np.linalg.norm(qdd) > 1e-2
+        worst = max(worst, np.linalg.norm(J_S @ qdd) / np.linalg.norm(qdd))
+    report("posture: |J_S q''| / |q''|", worst)
+    assert worst < 1e-9

@@ -1,6 +1,6 @@
 """The independent numeric reference of the control law (docs/law.md), numeric Pinocchio + numpy.
 
-Written straight from the seed's formulas (shared/seed/hybrid-impedance-control-lwr4.md) with
+Written straight from the seed's formulas (docs/law.md, "Sources") with
 explicit inverses, for clarity over speed. Imports nothing of hicgen.symbolic / hicgen.codegen.
 """
 

@@ -19,7 +19,7 @@ MINI45_RANGE = (145.0, 145.0, 290.0, 5.0, 5.0, 5.0)
 
 @dataclasses.dataclass(frozen=True)
 class SensorParams:
-    # Bias identified on the Pisa setup (shared/reference/lwr4plus.md), in S axes.
+    # Bias identified on the Pisa setup (docs/robots.md), in S axes.
     bias: tuple[float, ...] = (-0.40, 7.88, -1.02, -0.749, -0.082, 0.013)
     noise_std: tuple[float, float] = (0.05, 0.0025)  # N, Nm (ATI Mini45 class)
     lowpass_hz: float | None = None  # cutoff of an optional first-order filter; None = raw

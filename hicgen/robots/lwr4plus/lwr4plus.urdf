@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   KUKA LWR4+ with an ATI Mini45 wrist F/T sensor, its mounting plate and a hand.
-  Written for hicgen from the numbers in shared/reference/lwr4plus.md:
+  Written for hicgen from public numbers (their sources: docs/robots.md):
     kinematics and inertial set: kuka-isir/rtt_lwr (commit fb98c7e) frames, CAD export;
     limits: KUKA manual values;  sensor, plate, hand: the Pisa setup.
   q = 0 is the arm straight up, every link frame parallel to the base.
