@@ -46,19 +46,25 @@ def _config_and_controller(args):
 
 
 def _demo(args) -> None:
-    from hicgen.sim.demo import print_summary, run_demo
+    from hicgen.tasks.demo import print_summary, run_demo
 
     cfg, ctrl = _config_and_controller(args)
-    seeds = tuple(range(args.seeds))
-    summary = run_demo(cfg, ctrl, Path(args.out), seeds=seeds, render=not args.no_render, also_300hz=True)
+    summary = run_demo(cfg, ctrl, Path(args.out), seeds=tuple(range(args.seeds)), render=not args.no_render)
     print_summary(summary, Path(args.out))
+    if not summary["passed"]:
+        raise SystemExit(1)  # a failed gate fails `hicgen demo` / `make demo`
 
 
 def _scenarios(args) -> None:
-    from hicgen.sim.seed_scenarios import run
+    from hicgen.tasks.seed_scenarios import run
 
-    run(*_config_and_controller(args), Path(args.out))
+    rows = run(*_config_and_controller(args), Path(args.out))
     print(f"wrote {args.out}/scenarios.json")
+    unexpected = [r["scenario"] for r in rows if not r["as_expected"]]
+    if unexpected:
+        print(f"hicgen: scenarios whose failed gates differ from their expectation: {'; '.join(unexpected)}",
+              file=sys.stderr)
+        raise SystemExit(1)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,5 @@
-"""The task in closed loop on the MuJoCo twin (shortened; `make demo` runs the full one over 5 seeds)."""
+"""The drag_to_edge task in closed loop on the MuJoCo twin (shortened; `make demo` runs the full one over
+5 seeds), through the plant, the runner and the gates from ground truth."""
 
 import dataclasses
 import json
@@ -8,84 +9,100 @@ import pytest
 
 from conftest import ROOT
 from hicgen import load_controller
-from hicgen.sim.demo import run_demo, run_seed
-from hicgen.sim.loop import LoopParams
-from hicgen.sim.scenarios import TaskParams
+from hicgen.sim import twin
+from hicgen.sim.perturb import Perturbation
+from hicgen.sim.plant import Measurement, PlantParams
+from hicgen.tasks.demo import run_demo
+from hicgen.tasks.experiment import RunSpec, run_one
+from hicgen.tasks.params import CalibrationParams, DragToEdgeParams, GateLimits
+from hicgen.tasks.setup import Setup
 
-SHORT = TaskParams(approach_time=2.0, descend_time=0.6, press_time=0.6, hold_time=0.4, drag_time=2.5,
-                   calibration_poses=6, calibration_move=0.6, calibration_settle=0.3, calibration_samples=50)
+SHORT = DragToEdgeParams(approach_time=2.0, descend_time=0.6, press_time=0.6, hold_time=0.4, drag_time=2.5,
+                         calibration=CalibrationParams(poses=6, move_time=0.6, joint_speed=2.0, settle=0.3, samples=50))
+NO_CAL = dataclasses.replace(SHORT, calibration=CalibrationParams(enabled=False))
 
 
 @pytest.fixture(scope="module")
-def ctrl():
-    return load_controller(ROOT / "generated/lwr4plus")
+def setup(cfg):
+    return Setup.build(cfg, load_controller(ROOT / "generated/lwr4plus"))
+
+
+def failed(o):
+    return {k: g for k, g in o.gates.items() if not g["pass"]}
 
 
 @pytest.mark.parametrize("seed", [11, 12])
-def test_shortened_task_passes_every_gate_at_1khz(cfg, ctrl, seed):
-    _, metrics, gates, error = run_seed(cfg, ctrl, seed, SHORT, LoopParams())
-    assert error is None, error
-    failed = {k: g for k, g in gates.items() if not g["pass"]}
-    assert not failed, failed
-    assert metrics["calibration"]["mass_error_rel"] < 0.01
+def test_shortened_task_passes_every_gate_at_1khz(setup, seed):
+    o = run_one(setup, RunSpec(params=SHORT, seed=seed))
+    assert o.result.error is None, o.result.error
+    assert not failed(o), failed(o)
+    assert o.metrics["calibration"]["poses"] == 6 and o.gates["calibration_mass_error_pct"]["value"] < 1.0
+    ended = {r.name: r.ended_by for r in o.result.records}
+    assert ended["touch"] == "touch_force" and ended["drag"] == "timeout"
 
 
-def test_shortened_task_passes_at_300hz_with_zero_order_hold(cfg, ctrl):
+def test_shortened_task_passes_at_300hz_with_zero_order_hold(setup):
     """The seed's real-robot rate: physics at 3 kHz, controller every 10th step (3.33 ms), torque held.
     The velocity filter keeps its time constant dt (1 - alpha) / alpha ~ 3-4 ms: alpha = 0.5 here
     (0.2 at 1 kHz); with alpha = 0.2 at 300 Hz (13 ms) the attitude loop goes unstable."""
-    from hicgen.sim.twin import SceneParams
-
-    loop = LoopParams(control_hz=300.0, scene=SceneParams(timestep=1.0 / 3000.0),
-                      controller={"velocity_alpha": [0.5]})
-    task, _, gates, error = run_seed(cfg, ctrl, 3, SHORT, loop)
-    assert task.sim.decimation == 10 and error is None, error
-    failed = {k: g for k, g in gates.items() if not g["pass"]}
-    assert not failed, failed
+    plant = PlantParams(control_hz=300.0, scene=twin.SceneParams(timestep=1.0 / 3000.0))
+    o = run_one(setup, RunSpec(params=SHORT, plant=plant, controller={"velocity_alpha": [0.5]}, seed=3))
+    assert o.plant.decimation == 10 and o.result.error is None, o.result.error
+    assert not failed(o), failed(o)
 
 
-def test_a_task_configured_to_fail_reports_the_failed_gate(cfg, ctrl, tmp_path):
-    """Damage limit below the set force: the run completes and says which gate failed."""
-    task = dataclasses.replace(SHORT, damage_factor=0.8)
-    summary = run_demo(cfg, ctrl, tmp_path, seeds=(0,), task=task, render=False, plots=False)
+def test_a_task_configured_to_fail_reports_the_failed_gate(cfg, tmp_path):
+    """Damage limit below the set force: the run completes and the summary says which gate failed."""
+    params = dataclasses.replace(NO_CAL, gates=GateLimits(damage_factor=0.8))
+    summary = run_demo(cfg, load_controller(ROOT / "generated/lwr4plus"), tmp_path, seeds=(0,), params=params,
+                       also_300hz=False, wipe=None, render=False, plots=False)
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert not saved["passed"] and not saved["gates"]["force_max_over_damage_limit"]["pass"]
+    assert saved["failed_gates"] == ["seed0: force_max_over_damage_limit"]
     assert saved["gates"]["force_error_median_pct"]["pass"]
     assert summary["gates"]["force_max_over_damage_limit"]["value"] > 1.0
 
 
-def test_a_faulted_run_still_writes_its_log_and_gates(cfg, ctrl, tmp_path, monkeypatch):
-    """A NaN F/T reading mid-drag: the controller latches a fault and brakes, the demo still writes out."""
-    from hicgen.sim import sensor
+class NaNReading(Perturbation):
+    """The F/T reading becomes NaN for one tick at time t."""
 
-    original = sensor.FTSensor.read
-    calls = {"n": 0}
+    def __init__(self, t):
+        self.t = t
 
-    def flaky(self, w_true):
-        calls["n"] += 1
-        w = original(self, w_true)
-        return w * np.nan if calls["n"] == 9000 else w
+    def on_measure(self, plant, m):
+        if abs(m.t - self.t) < 0.5 * plant.control_dt:
+            return Measurement(m.t, m.q, m.w_meas * np.nan)
+        return m
 
-    monkeypatch.setattr(sensor.FTSensor, "read", flaky)
-    run_demo(cfg, ctrl, tmp_path, seeds=(0,), task=SHORT, render=False, plots=False)
-    saved = json.loads((tmp_path / "summary.json").read_text())
-    assert not saved["gates"]["faults"]["pass"] and not saved["passed"]
-    log = np.load(tmp_path / "log_seed0.npz")
+
+def test_a_faulted_run_stops_and_still_writes_its_log_and_gates(setup, tmp_path):
+    """A NaN F/T reading mid-drag: the controller latches a fault and brakes, the task aborts with the
+    named failure, and the log and gates are still written."""
+    probe = run_one(setup, RunSpec(params=NO_CAL, seed=0))
+    drag = next(r for r in probe.result.records if r.name == "drag")
+    o = run_one(setup, RunSpec(params=NO_CAL, plant=PlantParams(perturbations=(NaNReading(drag.t_start + 1.0),)),
+                               seed=0))
+    assert o.result.status == "aborted" and o.result.failure == "controller_fault"
+    assert not o.gates["faults"]["pass"] and not o.gates["task_completed"]["pass"]
+    o.save_log(tmp_path / "log.npz")
+    log = np.load(tmp_path / "log.npz")
     assert np.all(np.isfinite(log["tau"])) and log["latched"].max() > 0
 
 
-def test_seed_force_gains_need_the_ft_filter_with_a_sensed_payload(cfg, ctrl):
+def test_seed_force_gains_need_the_ft_filter_with_a_sensed_payload(setup):
     """The seed's K_f = 2 on its foam: the F/T reading also carries the 0.818 kg hand's inertial force,
     so direct force control feeds back K_f m z'' one sample late; K_f m = 1.6 > 1 limit-cycles, and a
     30 Hz first-order filter on the reading breaks that loop (seed_scenarios, `make scenarios`)."""
-    from hicgen.sim.seed_scenarios import QUICK
-    from hicgen.sim.twin import FOAM
+    from hicgen.tasks.geometry import geometry_of_scene
+    from hicgen.tasks.seed_scenarios import QUICK
 
+    foam = setup.with_geometry(geometry_of_scene(twin.FOAM))
     results = {}
     for cutoff in (0.0, 30.0):
-        loop = LoopParams(scene=FOAM, controller={"K_f": [2.0] * 3, "B_f": [25.0] * 3, "ft_cutoff_hz": [cutoff]})
-        _, metrics, gates, error = run_seed(cfg, ctrl, 0, QUICK, loop, calibrate=False)
-        assert error is None, error
-        results[cutoff] = gates
-    assert not results[0.0]["force_error_median_pct"]["pass"]
-    assert all(g["pass"] for g in results[30.0].values()), results[30.0]
+        spec = RunSpec(params=QUICK, plant=PlantParams(scene=twin.FOAM),
+                       controller={"K_f": [2.0] * 3, "B_f": [25.0] * 3, "ft_cutoff_hz": [cutoff]})
+        o = run_one(foam, spec)
+        assert o.result.error is None, o.result.error
+        results[cutoff] = o
+    assert not results[0.0].gates["force_error_median_pct"]["pass"]
+    assert not failed(results[30.0]), failed(results[30.0])

@@ -1,0 +1,188 @@
+"""The plant a task runs on (docs/architecture.md, plant contract): what a robot gives its controller
+(Measurement), what only a simulator knows (Truth), the Plant protocol, and TwinPlant, the MuJoCo twin
+as one Plant: FRI joint-impedance emulation (K_j = 0, the robot adds G itself when the config says so),
+the F/T sensor model, perturbation hooks, and a zero-order hold of the torque between control ticks."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Mapping, Protocol, Sequence
+
+import mujoco
+import numpy as np
+
+from hicgen.config import ConfigError, RobotConfig
+from hicgen.sim import twin
+from hicgen.sim.sensor import FTSensor, SensorParams
+
+
+@dataclasses.dataclass(frozen=True)
+class Measurement:
+    """What the robot's controller receives each control tick."""
+
+    t: float              # s
+    q: np.ndarray         # (n) joint positions (rad), as the encoders report them
+    w_meas: np.ndarray    # (6) raw F/T reading, S axes, hand on sensor, with bias (N, Nm)
+
+
+@dataclasses.dataclass(frozen=True)
+class Truth:
+    """Ground truth of the plant at a control tick (gates and plots use only this)."""
+
+    t: float
+    q: np.ndarray                   # (n) true joint positions
+    qd: np.ndarray                  # (n) true joint velocities
+    tau_applied: np.ndarray         # (n) torque applied over the next hold (after hooks and limits)
+    b_p_E: np.ndarray               # (3) E in the base
+    b_R_E: np.ndarray               # (3, 3)
+    b_p_bodies: dict[str, np.ndarray]  # config field (e.g. "null_space_position") -> body origin in b
+    contact: twin.ContactForces
+    object_ws: np.ndarray           # (4) object centre x, y, z in ws and its yaw about z_ws
+    w_true: np.ndarray              # (6) noise- and bias-free hand-on-sensor wrench, S axes
+
+
+class Plant(Protocol):
+    control_dt: float
+
+    def reset(self, q0) -> None: ...
+    def read(self) -> Measurement: ...
+    def apply(self, tau) -> None: ...
+    def step(self) -> None: ...
+    def truth(self) -> Truth: ...
+
+
+@dataclasses.dataclass(frozen=True)
+class PlantParams:
+    """The twin's true plant: rate, scene, sensor, noise seed and the perturbations it suffers."""
+
+    control_hz: float = 1000.0
+    scene: twin.SceneParams = twin.SceneParams()
+    sensor: SensorParams = SensorParams()
+    seed: int = 0
+    perturbations: Sequence = ()
+
+
+# Config fields whose links the truth tracks besides E: the null-space frames, for the link clearance
+# gate (docs/law.md: link 4's altitude is held above the hand).
+TRACKED_FRAMES = ("null_space_position", "null_space_attitude")
+
+
+def resolve_body(model: mujoco.MjModel, cfg: RobotConfig, field: str) -> int:
+    """Body id of the link named by config field frames.<field>; ConfigError naming the field if the
+    name is a joint or no link (a joint name used to give id -1 and a gate measured the object)."""
+    name = getattr(cfg.frames, field)
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if bid < 0:
+        what = "a joint, not a link" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0 \
+            else "not a link (MuJoCo body)"
+        raise ConfigError(f"{cfg.path}: field 'frames.{field}' is {name!r}, which is {what} of "
+                          f"{cfg.urdf.name}; the plant's truth and the gates need a link there")
+    return bid
+
+
+class TwinPlant:
+    """The MuJoCo twin as a Plant; every id it reads is resolved once here."""
+
+    def __init__(self, cfg: RobotConfig, params: PlantParams = PlantParams(),
+                 tracked: Mapping[str, str] | Sequence[str] = TRACKED_FRAMES):
+        self.cfg, self.p = cfg, params
+        self.model = twin.build_model(cfg, params.scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
+        self.data = mujoco.MjData(self.model)
+        ratio = 1.0 / (params.control_hz * self.model.opt.timestep)
+        self.decimation = int(round(ratio))
+        if self.decimation < 1 or abs(ratio - self.decimation) > 1e-9:
+            raise ValueError(f"control period 1/{params.control_hz} s is not a multiple of the physics step "
+                             f"{self.model.opt.timestep} s (SceneParams.timestep)")
+        self.control_dt = 1.0 / params.control_hz
+        self.qadr, self.dofadr = twin.joint_qpos_adr(self.model), twin.joint_dof_adr(self.model)
+        self.f_adr, self.t_adr = twin.ft_sensor_adr(self.model)
+        self.obj = twin.object_body_id(self.model)
+        self.bodies = {field: resolve_body(self.model, cfg, field) for field in tracked}
+        self.e_body = resolve_body(self.model, cfg, "end_effector")
+        self.ws_R_b = twin.b_R_ws(cfg).T
+        self.b_p_ws = np.asarray(cfg.frames.b_p_ws, float)
+        self.tau_lo, self.tau_hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
+        self._ft = slice(self.f_adr.start, self.t_adr.stop) if self.t_adr.start == self.f_adr.stop else None
+        self._ws_R_b, self._b_p_ws = self.ws_R_b.tolist(), self.b_p_ws.tolist()
+        self.perturbations = tuple(params.perturbations)
+        self.reset(np.zeros(len(self.qadr)))
+
+    # --- Plant ---------------------------------------------------------------------------------
+    def reset(self, q0) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self.qadr] = q0
+        mujoco.mj_forward(self.model, self.data)
+        self.k = 0
+        self.t = 0.0
+        self.rng = np.random.default_rng(self.p.seed)
+        self.sensor = FTSensor(self.p.sensor, self.rng, self.control_dt)
+        self.tau = np.zeros(len(self.qadr))
+        self.w_true = self._w_true()
+        for pert in self.perturbations:
+            pert.on_reset(self)
+        mujoco.mj_forward(self.model, self.data)
+
+    def read(self) -> Measurement:
+        self.w_true = self._w_true()
+        m = Measurement(self.t, self.data.qpos[self.qadr], self.sensor.read(self.w_true))
+        for pert in self.perturbations:
+            m = pert.on_measure(self, m)
+        return m
+
+    def apply(self, tau) -> None:
+        for pert in self.perturbations:
+            tau = pert.on_apply(self, tau)
+        self.tau = np.minimum(np.maximum(tau, self.tau_lo), self.tau_hi)
+        self.data.ctrl[:] = self.tau
+
+    def step(self) -> None:
+        for _ in range(self.decimation):
+            twin.physics_step(self.model, self.data)
+        self.k += 1
+        self.t = self.k * self.control_dt
+
+    def truth(self) -> Truth:
+        d = self.data
+        return Truth(self.t, d.qpos[self.qadr], d.qvel[self.dofadr], self.tau, d.xpos[self.e_body].copy(),
+                     d.xmat[self.e_body].reshape(3, 3).copy(), {f: d.xpos[b].copy() for f, b in self.bodies.items()},
+                     twin.contact_forces(self.model, d), self.object_ws(), self.w_true)
+
+    # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
+    def _w_true(self) -> np.ndarray:
+        s = self.data.sensordata
+        if self._ft is not None:  # force and torque adjacent in sensordata: one negated slice
+            return -s[self._ft]
+        return twin.ft_reading_to_w_meas(s[self.f_adr], s[self.t_adr])
+
+    def object_ws(self) -> np.ndarray:
+        """Object centre in ws and its yaw about z_ws (plain floats: 3x3 products cost more in numpy)."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._ws_R_b
+        px, py, pz = self.data.xpos[self.obj].tolist()
+        bx, by, bz = self._b_p_ws
+        px, py, pz = px - bx, py - by, pz - bz
+        m = self.data.xmat[self.obj].tolist()  # row-major: the object's x axis is (m[0], m[3], m[6])
+        cx, cy = r00 * m[0] + r01 * m[3] + r02 * m[6], r10 * m[0] + r11 * m[3] + r12 * m[6]
+        return np.array((r00 * px + r01 * py + r02 * pz, r10 * px + r11 * py + r12 * pz,
+                         r20 * px + r21 * py + r22 * pz, math.atan2(cy, cx)))
+
+    def snapshot(self) -> np.ndarray:
+        """The full MuJoCo qpos (pictures)."""
+        return self.data.qpos.copy()
+
+    def static_truth(self) -> dict:
+        """What the gates need beyond Truth: the true payload past S (mass, CoM in S axes), the true
+        table top and edge in ws, the object size and the sensor's true bias."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        site = m.site(twin.FT_SITE)
+        body = int(site.bodyid[0])
+        R = d.site_xmat[site.id].reshape(3, 3)
+        table = m.geom(twin.TABLE_GEOM)
+        centre = self.ws_R_b @ (d.geom_xpos[table.id] - self.b_p_ws)
+        obj = m.geom(twin.OBJECT_GEOM)
+        return dict(payload_mass=float(m.body_subtreemass[body]),
+                    payload_com=R.T @ (d.subtree_com[body] - d.site_xpos[site.id]),
+                    table_top_z_ws=float(centre[2] + table.size[2]), table_edge_x_ws=float(centre[0] + table.size[0]),
+                    object_size=2.0 * np.array(obj.size), sensor_bias=np.asarray(self.p.sensor.bias, float))

@@ -1,0 +1,180 @@
+"""`make demo`: drag_to_edge on the MuJoCo twin with the generated controller over several noise
+seeds at 1 kHz, the same task at 300 Hz, and the wipe task; runs in parallel across the cores
+(multiprocessing, fork), prints progress per run and phase, writes summary.json (which gates failed),
+one log per run, plots and a picture to out/demo/. A failed run still writes its log and summary;
+`passed` is false when any gate of any run fails (the CLI then exits non-zero)."""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing as mp
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hicgen.sim import twin
+from hicgen.sim.plant import PlantParams
+from hicgen.tasks.experiment import RunSpec, dumps, jsonable, run_one
+from hicgen.tasks.gates import combine
+from hicgen.tasks.params import DragToEdgeParams, WipeParams
+from hicgen.tasks.setup import Setup
+
+# The seed's real-robot rate: physics at 3 kHz, the controller every 10th step with zero-order hold;
+# the velocity filter keeps its ~3-4 ms time constant dt (1 - alpha) / alpha.
+PLANT_300HZ = PlantParams(control_hz=300.0, scene=twin.SceneParams(timestep=1.0 / 3000.0))
+CONTROLLER_300HZ = {"velocity_alpha": [0.5]}
+
+_SETUP: Setup | None = None  # set before the worker pool forks
+
+# What `hicgen demo` runs (the config's [task] table will set these).
+DEMO_PARAMS = DragToEdgeParams()
+DEMO_WIPE: WipeParams | None = WipeParams()
+DEMO_300HZ = True
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    label: str            # log_<label>.npz
+    group: str            # "seeds" (combined into the headline gates), "300hz", "wipe"
+    spec: RunSpec
+
+
+def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | None) -> list[Job]:
+    out = [Job(f"seed{s}", "seeds", RunSpec("drag_to_edge", params, plant, dict(controller), s)) for s in seeds]
+    if also_300hz:
+        out.append(Job(f"seed{seeds[0]}_300hz", "300hz", RunSpec("drag_to_edge", params, PLANT_300HZ,
+                                                                  {**controller, **CONTROLLER_300HZ}, seeds[0])))
+    if wipe is not None:
+        out.append(Job(f"wipe_seed{seeds[0]}", "wipe", RunSpec("wipe", wipe, plant, dict(controller), seeds[0])))
+    return out
+
+
+def _progress(label: str):
+    def show(rec):
+        if rec.name.startswith("calibration ") and rec.ended_by == "timeout":
+            return  # one line per calibration pose is noise; the last one is reported with the approach
+        print(f"[{label}] {rec.name}: {rec.ended_by} at {rec.t_end:.2f} s"
+              + (f" -> {rec.outcome} ({rec.failure})" if rec.failure else ""), flush=True)
+    return show
+
+
+def run_job(job: Job, out: Path) -> dict:
+    """One run in a worker: log saved, a small result returned (the log stays on disk)."""
+    o = run_one(_SETUP, job.spec, _progress(job.label))
+    path = o.save_log(out / f"log_{job.label}.npz")
+    m = o.metrics
+    print(f"[{job.label}] {m.get('status')}{' (' + str(m.get('failure')) + ')' if m.get('failure') else ''}: "
+          f"{sum(g['pass'] for g in o.gates.values())}/{len(o.gates)} gates pass, "
+          f"{m.get('sim_time_s') or 0:.1f} s simulated in {m.get('wall_time_s') or 0:.1f} s "
+          f"({m.get('realtime_factor') or 0:.1f}x real time)"
+          + (f"\n{m['error']}" if m.get("error") else ""), flush=True)
+    return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
+                         control_hz=job.spec.plant.control_hz, log=path.name if path else None,
+                         status=m.get("status"), failure=m.get("failure"), gates=o.gates,
+                         failed_gates=o.failed_gates, metrics=m))
+
+
+def _worker(args):
+    return run_job(*args)
+
+
+def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None = None) -> list[dict]:
+    """Every job, in parallel over the cores (fork: the setup is inherited, never pickled)."""
+    global _SETUP
+    _SETUP = setup
+    workers = min(len(job_list), workers or os.cpu_count() or 1)
+    if workers <= 1 or "fork" not in mp.get_all_start_methods():
+        return [run_job(j, out) for j in job_list]
+    with mp.get_context("fork").Pool(workers) as pool:
+        done = pool.map(_worker, [(j, out) for j in job_list], chunksize=1)
+    return done
+
+
+def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | None = None,
+             plant: PlantParams = PlantParams(), controller: dict | None = None, also_300hz: bool | None = None,
+             wipe: WipeParams | None | str = "default", render: bool = True, plots: bool = True,
+             workers: int | None = None) -> dict:
+    """Every run, then summary.json; params/also_300hz/wipe default to DEMO_PARAMS/DEMO_300HZ/DEMO_WIPE
+    (wipe=None: no wipe run)."""
+    params = DEMO_PARAMS if params is None else params
+    also_300hz = DEMO_300HZ if also_300hz is None else also_300hz
+    wipe = DEMO_WIPE if wipe == "default" else wipe
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    wall = time.perf_counter()
+    setup = Setup.build(cfg, ctrl)
+    job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe)
+    print(f"{len(job_list)} runs on {min(len(job_list), workers or os.cpu_count() or 1)} processes: "
+          + ", ".join(j.label for j in job_list), flush=True)
+    runs = run_jobs(setup, job_list, out, workers)
+    wall = time.perf_counter() - wall
+    by_group = {g: [r for r in runs if r["group"] == g] for g in ("seeds", "300hz", "wipe")}
+    gates = combine([r["gates"] for r in by_group["seeds"]])
+    groups = {g: dict(gates=combine([r["gates"] for r in rs]), passed=all(not r["failed_gates"] for r in rs))
+              for g, rs in by_group.items() if rs}
+    failed = sorted({f"{r['label']}: {k}" for r in runs for k in r["failed_gates"]})
+    sim = sum(r["metrics"].get("sim_time_s") or 0.0 for r in runs)
+    summary = dict(
+        robot=cfg.name, task="drag_to_edge", seeds=list(seeds), control_hz=plant.control_hz,
+        params=params, wipe_params=wipe, scene=plant.scene, sensor=plant.sensor, controller_overrides=controller or {},
+        gates=gates, groups=groups, failed_gates=failed, passed=not failed,
+        runs=runs,
+        timing=dict(wall_s=wall, simulated_s=sim, realtime_factor_overall=sim / wall,
+                    realtime_factor_per_run={r["label"]: r["metrics"].get("realtime_factor") for r in runs},
+                    processes=min(len(job_list), workers or os.cpu_count() or 1)))
+    first = out / f"log_seed{seeds[0]}.npz"
+    if plots and first.is_file():
+        from hicgen.tasks.plots import write_plots
+
+        summary["plots"] = write_plots(first, out)
+        wipe_log = out / f"log_wipe_seed{seeds[0]}.npz"
+        if wipe_log.is_file():
+            summary["plots"] += write_plots(wipe_log, out, prefix="wipe_", which=("force", "pose_errors"))
+    if render and first.is_file():
+        summary["pictures"] = render_log(cfg, first, out)
+    (out / "summary.json").write_text(dumps(summary))
+    return summary
+
+
+def render_log(cfg, log_path: Path, out: Path) -> dict:
+    """task.png from the phase-end snapshots of a saved run (hicgen.sim.render)."""
+    from types import SimpleNamespace
+
+    from hicgen.sim.render import render_snapshots
+    from hicgen.tasks.runlog import RunLog
+
+    meta = RunLog.load(log_path).meta
+    scene = twin.SceneParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in meta["scene"].items()})
+    sim = SimpleNamespace(snapshots={k: np.asarray(v) for k, v in meta["snapshots"].items()},
+                          model=twin.build_model(cfg, scene, robot_gravcomp=cfg.gravity_compensated_by_robot), cfg=cfg)
+    try:
+        return render_snapshots(SimpleNamespace(sim=sim), out)
+    except Exception as exc:  # a picture is not worth failing the demo
+        return {"files": [], "note": f"no picture: {exc!r}"}
+
+
+def print_summary(summary: dict, out: Path = Path("out/demo"), file=sys.stdout) -> None:
+    p = lambda *a: print(*a, file=file)  # noqa: E731
+    p(f"\n{'gate (drag_to_edge, 1 kHz)':38s} {'worst over seeds':>16s} {'limit':>11s}  result")
+    for name, g in summary["gates"].items():
+        rel = "<=" if g["bound"] == "max" else ">="
+        val = "—" if g["value"] is None else f"{g['value']:.4g}"
+        p(f"{name:38s} {val:>16s} {rel} {g['limit']:8.4g}  {'PASS' if g['pass'] else 'FAIL'}")
+    for group, title in (("300hz", "same task at 300 Hz (zero-order hold)"), ("wipe", "wipe task")):
+        if group in summary["groups"]:
+            bad = [k for k, g in summary["groups"][group]["gates"].items() if not g["pass"]]
+            p(f"{title:38s} {'all gates pass' if not bad else 'FAIL: ' + ', '.join(bad)}")
+    t = summary["timing"]
+    p(f"\n{t['simulated_s']:.0f} s simulated in {t['wall_s']:.1f} s wall on {t['processes']} processes: "
+      f"{t['realtime_factor_overall']:.1f}x real time overall; per run "
+      + ", ".join(f"{k} {v:.1f}x" for k, v in t["realtime_factor_per_run"].items() if v))
+    pics = summary.get("pictures", {})
+    if pics.get("note"):
+        p(pics["note"])
+    if summary["failed_gates"]:
+        p("FAILED: " + "; ".join(summary["failed_gates"]))
+    p(f"{'ALL GATES PASS' if summary['passed'] else 'SOME GATES FAIL'} ({len(summary['seeds'])} seeds); "
+      f"see {os.fspath(Path(out) / 'summary.json')}")

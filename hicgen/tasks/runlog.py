@@ -1,0 +1,111 @@
+"""The typed run log: one row per control tick in a preallocated float matrix (doubling when full),
+written with one concatenate per tick; named columns are views into it; saved to .npz (one array per
+field), with the phase table and run metadata, and loadable back."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hicgen.tasks.blocks import F, S, X, XD, XDD
+
+_NAN3 = np.full(3, np.nan)
+# Integer fields, stored exactly in the float row (uint32 status words fit in a double).
+INTEGER = {"phase": np.int16, "status": np.uint32, "latched": np.uint32}
+
+
+def columns(n: int, bodies: tuple[str, ...]) -> dict[str, tuple[int, ...]]:
+    """Field name -> per-tick shape, in row order. Measured: what the controller saw and said;
+    *_true, b_p_*, b_R_E, F_*, object_ws: the plant's Truth."""
+    cols = {"t": (), "phase": (), "status": (), "latched": (),
+            "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
+            "q": (n,), "w_meas": (6,), "tau": (n,), "ws_F": (3,), "x": (6,), "s": (3,), "ref": (24,),
+            "q_true": (n,), "qd_true": (n,), "tau_applied": (n,), "b_p_E": (3,), "b_R_E": (3, 3),
+            "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,), "w_true": (6,)}
+    cols.update({f"b_p_{b}": (3,) for b in bodies})
+    return cols
+
+
+class RunLog:
+    def __init__(self, n: int, bodies: tuple[str, ...], capacity: int = 4096):
+        self.n, self.bodies = n, tuple(bodies)
+        self.spec = columns(n, self.bodies)
+        self.offsets, i = {}, 0
+        for name, shape in self.spec.items():
+            size = int(np.prod(shape)) if shape else 1
+            self.offsets[name] = (i, i + size)
+            i += size
+        self.width = i
+        self.k = 0
+        self.rows = np.zeros((capacity, self.width))
+
+    def record(self, phase: int, m, tau, status: int, d, ref, truth) -> None:
+        """One tick: the measurement m, the controller's output and diagnostics d, the reference and the
+        plant's Truth at the same instant."""
+        k = self.k
+        if k == len(self.rows):
+            self.rows = np.concatenate([self.rows, np.zeros_like(self.rows)])
+        c = truth.contact
+        scalars = np.array((truth.t, phase, status, d.latched, c.hand_object, c.hand_table, c.object_table,
+                            c.links_table))
+        parts = [scalars, m.q, m.w_meas, tau, d.ws_F, d.x, d.s, ref, truth.q, truth.qd, truth.tau_applied,
+                 truth.b_p_E, truth.b_R_E.ravel(), c.hand_object_ws, getattr(c, "hand_table_ws", _NAN3),
+                 truth.object_ws, truth.w_true]
+        parts += [truth.b_p_bodies[b] for b in self.bodies]
+        np.concatenate(parts, out=self.rows[k])
+        self.k = k + 1
+
+    def arrays(self) -> "LogData":
+        rows = self.rows[: self.k]
+        cols = {}
+        for name, shape in self.spec.items():
+            a, b = self.offsets[name]
+            col = rows[:, a] if not shape else rows[:, a:b].reshape(len(rows), *shape)
+            cols[name] = col.astype(INTEGER[name]) if name in INTEGER else col
+        return LogData(cols)
+
+    def save(self, path: str | Path, phase_names: list[str], meta: dict) -> Path:
+        """npz with every column, the phase names (index = the 'phase' column), per-tick phase names and
+        F_contact (= F_hand_object) for viewers, and meta (JSON: phase records, results, params)."""
+        path = Path(path)
+        a = self.arrays()
+        names = np.array(phase_names, dtype=str)
+        np.savez_compressed(path, **a.cols, phase_names=names,
+                            phase_name=names[a.cols["phase"]] if len(names) else np.array([], str),
+                            F_contact=a.cols["F_hand_object"], meta=np.array(json.dumps(meta, allow_nan=False)))
+        return path
+
+    @staticmethod
+    def load(path: str | Path) -> "LogData":
+        with np.load(path, allow_pickle=False) as z:
+            data = LogData({k: z[k] for k in z.files if k not in ("meta", "phase_names", "phase_name", "F_contact")})
+            data.phase_names = [str(s) for s in z["phase_names"]]
+            data.meta = json.loads(str(z["meta"]))
+        return data
+
+
+class LogData:
+    """Columns by name (attribute or item access) plus the reference views x_des, xd_des, xdd_des,
+    F_des, s_des."""
+
+    def __init__(self, cols: dict[str, np.ndarray]):
+        self.cols = cols
+        self.phase_names: list[str] = []
+        self.meta: dict = {}
+
+    def __getattr__(self, name):
+        cols = self.__dict__.get("cols", {})
+        if name in cols:
+            return cols[name]
+        views = {"x_des": X, "xd_des": XD, "xdd_des": XDD, "F_des": F, "s_des": S}
+        if name in views and "ref" in cols:
+            return cols["ref"][:, views[name]]
+        raise AttributeError(name)
+
+    def __getitem__(self, name):
+        return getattr(self, name)
+
+    def __len__(self):
+        return len(self.cols["t"])
