@@ -5,6 +5,7 @@ the F/T sensor model, perturbation hooks, and a zero-order hold of the torque be
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from typing import Mapping, Protocol, Sequence
@@ -87,14 +88,15 @@ class TwinPlant:
     def __init__(self, cfg: RobotConfig, params: PlantParams = PlantParams(),
                  tracked: Mapping[str, str] | Sequence[str] = TRACKED_FRAMES):
         self.cfg, self.p = cfg, params
-        self.model = twin.build_model(cfg, params.scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
-        self.data = mujoco.MjData(self.model)
+        self._model0 = twin.build_model(cfg, params.scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
+        self.model = self._model0
         ratio = 1.0 / (params.control_hz * self.model.opt.timestep)
         self.decimation = int(round(ratio))
         if self.decimation < 1 or abs(ratio - self.decimation) > 1e-9:
             raise ValueError(f"control period 1/{params.control_hz} s is not a multiple of the physics step "
                              f"{self.model.opt.timestep} s (SceneParams.timestep)")
         self.control_dt = 1.0 / params.control_hz
+        self.data = mujoco.MjData(self.model)
         self.qadr, self.dofadr = twin.joint_qpos_adr(self.model), twin.joint_dof_adr(self.model)
         self.f_adr, self.t_adr = twin.ft_sensor_adr(self.model)
         self.obj = twin.object_body_id(self.model)
@@ -110,7 +112,10 @@ class TwinPlant:
 
     # --- Plant ---------------------------------------------------------------------------------
     def reset(self, q0) -> None:
-        mujoco.mj_resetData(self.model, self.data)
+        """A fresh copy of the compiled model (perturbations may change the true plant in on_reset),
+        the robot at rest at q0, the sensor and the noise seed restarted."""
+        self.model = copy.copy(self._model0)
+        self.data = mujoco.MjData(self.model)
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
         self.k = 0
