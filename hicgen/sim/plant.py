@@ -64,9 +64,9 @@ class PlantParams:
     perturbations: Sequence = ()
 
 
-# Config fields whose links the truth tracks besides E: the null-space frames, for the link clearance
-# gate (docs/law.md: link 4's altitude is held above the hand).
-TRACKED_FRAMES = ("null_space_position", "null_space_attitude")
+# Config fields whose links the truth tracks besides E: the null-space position frame, for the link
+# clearance gate (docs/law.md: its altitude is held above the hand).
+TRACKED_FRAMES = ("null_space_position",)
 
 
 def resolve_body(model: mujoco.MjModel, cfg: RobotConfig, field: str) -> int:
@@ -100,8 +100,9 @@ class TwinPlant:
         self.qadr, self.dofadr = twin.joint_qpos_adr(self.model), twin.joint_dof_adr(self.model)
         self.f_adr, self.t_adr = twin.ft_sensor_adr(self.model)
         self.obj = twin.object_body_id(self.model)
-        self.bodies = {field: resolve_body(self.model, cfg, field) for field in tracked}
         self.e_body = resolve_body(self.model, cfg, "end_effector")
+        self.bodies = {field: resolve_body(self.model, cfg, field) for field in tracked}
+        self._gather = np.array([self.e_body, self.obj, *self.bodies.values()])
         self.ws_R_b = twin.b_R_ws(cfg).T
         self.b_p_ws = np.asarray(cfg.frames.b_p_ws, float)
         self.tau_lo, self.tau_hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
@@ -149,9 +150,11 @@ class TwinPlant:
 
     def truth(self) -> Truth:
         d = self.data
-        return Truth(self.t, d.qpos[self.qadr], d.qvel[self.dofadr], self.tau, d.xpos[self.e_body].copy(),
-                     d.xmat[self.e_body].reshape(3, 3).copy(), {f: d.xpos[b].copy() for f, b in self.bodies.items()},
-                     twin.contact_forces(self.model, d), self.object_ws(), self.w_true)
+        P = d.xpos[self._gather]  # one copy: E, the object, the tracked links
+        R_E = d.xmat[self.e_body].reshape(3, 3).copy()
+        return Truth(self.t, d.qpos[self.qadr], d.qvel[self.dofadr], self.tau, P[0], R_E,
+                     {f: P[2 + i] for i, f in enumerate(self.bodies)}, twin.contact_forces(self.model, d),
+                     self._object_ws(P[1], d.xmat[self.obj]), self.w_true)
 
     # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
     def _w_true(self) -> np.ndarray:
@@ -161,12 +164,16 @@ class TwinPlant:
         return twin.ft_reading_to_w_meas(s[self.f_adr], s[self.t_adr])
 
     def object_ws(self) -> np.ndarray:
-        """Object centre in ws and its yaw about z_ws (plain floats: 3x3 products cost more in numpy)."""
+        """Object centre in ws and its yaw about z_ws."""
+        return self._object_ws(self.data.xpos[self.obj], self.data.xmat[self.obj])
+
+    def _object_ws(self, b_p, b_R_flat) -> np.ndarray:
+        """(plain floats: 3x3 products cost more in numpy)"""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._ws_R_b
-        px, py, pz = self.data.xpos[self.obj].tolist()
+        px, py, pz = b_p.tolist()
         bx, by, bz = self._b_p_ws
         px, py, pz = px - bx, py - by, pz - bz
-        m = self.data.xmat[self.obj].tolist()  # row-major: the object's x axis is (m[0], m[3], m[6])
+        m = b_R_flat.tolist()  # row-major: the object's x axis is (m[0], m[3], m[6])
         cx, cy = r00 * m[0] + r01 * m[3] + r02 * m[6], r10 * m[0] + r11 * m[3] + r12 * m[6]
         return np.array((r00 * px + r01 * py + r02 * pz, r10 * px + r11 * py + r12 * pz,
                          r20 * px + r21 * py + r22 * pz, math.atan2(cy, cx)))

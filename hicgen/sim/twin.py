@@ -356,38 +356,28 @@ def physics_step(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
-    """STAND-IN: pad-object and pad-table forces from MuJoCo's contacts (plain floats per contact:
-    numpy on 3-vectors costs more than the physics step); the object rests on planar joints, so
-    object_table = hand-on-object normal force + its weight; links never touch (visual)."""
-    is_pad, obj, table, ws_R_b, weight, none = _contact_ids(model)
-    n = data.ncon
-    if n == 0:
+    """STAND-IN: contact forces from data.cfrc_ext, which MuJoCo fills during the step for the F/T
+    sensors (mj_rnePostConstraint): only the pad touches the object (planar joints, no table contact),
+    so the object's external force is the hand's on it; the hand's on the table is minus E's external
+    force minus that. Normals are z_ws (flat object, table top). Links never touch (visual).
+    (A Python loop over the contacts costs ~13 us a tick; this ~3 us.)"""
+    obj, E, ws_R_b, weight, none = _contact_ids(model)
+    if data.ncon == 0:
         return none
-    con, f6 = data.contact, np.zeros(6)
-    sums = {obj: [0.0, 0.0, 0.0, 0.0], table: [0.0, 0.0, 0.0, 0.0]}  # normal, force vector (world)
-    for i, (g1, g2, fr) in enumerate(zip(con.geom1.tolist(), con.geom2.tolist(), con.frame.tolist())):
-        other, sign = (g2, 1.0) if is_pad[g1] else (g1, -1.0) if is_pad[g2] else (-1, 0.0)
-        acc = sums.get(other)
-        if acc is None:
-            continue
-        mujoco.mj_contactForce(model, data, i, f6)
-        fn, t1, t2 = f6[:3].tolist()
-        acc[0] += fn
-        fn, t1, t2 = sign * fn, sign * t1, sign * t2  # force of geom1 on geom2 is frame^T f
-        acc[1] += fn * fr[0] + t1 * fr[3] + t2 * fr[6]
-        acc[2] += fn * fr[1] + t1 * fr[4] + t2 * fr[7]
-        acc[3] += fn * fr[2] + t1 * fr[5] + t2 * fr[8]
-    o, t = sums[obj], sums[table]
-    if ws_R_b is None:  # ws axes = world axes
-        return ContactForces(o[0], t[0], o[0] + weight, 0.0, np.array(o[1:]), np.array(t[1:]))
-    return ContactForces(o[0], t[0], o[0] + weight, 0.0, ws_R_b @ o[1:], ws_R_b @ t[1:])
+    f_obj = data.cfrc_ext[obj, 3:6].copy()
+    f_tab = -data.cfrc_ext[E, 3:6] - f_obj
+    if ws_R_b is not None:
+        f_obj, f_tab = ws_R_b @ f_obj, ws_R_b @ f_tab
+    n_obj, n_tab = -float(f_obj[2]), -float(f_tab[2])
+    return ContactForces(n_obj, n_tab, n_obj + weight, 0.0, f_obj, f_tab)
 
 
-_CONTACT_IDS: dict[int, tuple] = {}
+_CONTACT_IDS: dict[int, tuple] = {}  # one entry: the last model seen
 
 
 def _contact_ids(model: mujoco.MjModel) -> tuple:
-    """STAND-IN helper: geom ids, ws_R_b (the ws site sits in the world body) and the object weight."""
+    """STAND-IN helper: object and hand (E) body ids, ws_R_b (None when ws axes are the world's; the
+    ws site sits in the world body), the object weight, and the no-contact value."""
     hit = _CONTACT_IDS.get(id(model))
     if hit is None or hit[0] is not model:
         R = np.zeros(9)
@@ -395,11 +385,9 @@ def _contact_ids(model: mujoco.MjModel) -> tuple:
         weight = float(model.body_mass[model.body(OBJECT_BODY).id]) * float(-model.opt.gravity[2])
         zero = np.zeros(3)
         zero.flags.writeable = False
-        is_pad = [False] * model.ngeom
-        for g in PAD_CONTACT_GEOMS:
-            is_pad[model.geom(g).id] = True
         ws_R_b = None if np.allclose(R, np.eye(3).ravel(), rtol=0.0, atol=1e-15) else R.reshape(3, 3).T
-        hit = (model, is_pad, model.geom(OBJECT_GEOM).id,
-               model.geom(TABLE_GEOM).id, ws_R_b, weight, ContactForces(0.0, 0.0, weight, 0.0, zero, zero))
+        hand = int(model.geom_bodyid[model.geom(PAD_CONTACT_GEOMS[0]).id])
+        hit = (model, model.body(OBJECT_BODY).id, hand, ws_R_b, weight, ContactForces(0.0, 0.0, weight, 0.0, zero, zero))
+        _CONTACT_IDS.clear()
         _CONTACT_IDS[id(model)] = hit
     return hit[1:]

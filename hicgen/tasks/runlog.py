@@ -17,13 +17,15 @@ INTEGER = {"phase": np.int16, "status": np.uint32, "latched": np.uint32}
 
 
 def columns(n: int, bodies: tuple[str, ...]) -> dict[str, tuple[int, ...]]:
-    """Field name -> per-tick shape, in row order. Measured: what the controller saw and said;
-    *_true, b_p_*, b_R_E, F_*, object_ws: the plant's Truth."""
+    """Field name -> per-tick shape, in row order. Measured: q (as the controller got it), tau (its
+    output), ws_F and x (its diagnostics), ref (the reference it was given); the plant's Truth:
+    q_true, b_p_E, b_R_E, the contact forces F_*, object_ws and b_p_<tracked link>. (Truth's qd,
+    tau_applied and w_true are not logged: no gate or plot reads them, and each column costs time.)"""
     cols = {"t": (), "phase": (), "status": (), "latched": (),
             "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
-            "q": (n,), "w_meas": (6,), "tau": (n,), "ws_F": (3,), "x": (6,), "s": (3,), "ref": (24,),
-            "q_true": (n,), "qd_true": (n,), "tau_applied": (n,), "b_p_E": (3,), "b_R_E": (3, 3),
-            "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,), "w_true": (6,)}
+            "q": (n,), "tau": (n,), "ws_F": (3,), "x": (6,), "ref": (24,),
+            "q_true": (n,), "b_p_E": (3,), "b_R_E": (3, 3),
+            "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,)}
     cols.update({f"b_p_{b}": (3,) for b in bodies})
     return cols
 
@@ -50,9 +52,8 @@ class RunLog:
         c = truth.contact
         scalars = np.array((truth.t, phase, status, d.latched, c.hand_object, c.hand_table, c.object_table,
                             c.links_table))
-        parts = [scalars, m.q, m.w_meas, tau, d.ws_F, d.x, d.s, ref, truth.q, truth.qd, truth.tau_applied,
-                 truth.b_p_E, truth.b_R_E.ravel(), c.hand_object_ws, getattr(c, "hand_table_ws", _NAN3),
-                 truth.object_ws, truth.w_true]
+        parts = [scalars, m.q, tau, d.ws_F, d.x, ref, truth.q, truth.b_p_E, truth.b_R_E.ravel(), c.hand_object_ws,
+                 getattr(c, "hand_table_ws", _NAN3), truth.object_ws]
         parts += [truth.b_p_bodies[b] for b in self.bodies]
         np.concatenate(parts, out=self.rows[k])
         self.k = k + 1

@@ -60,7 +60,6 @@ class Runner:
         self.records: list[PhaseRecord] = []
         self.snapshots: dict[str, np.ndarray] = {}
         self.k = 0
-        self._nan_ref = np.full(24, np.nan)
 
     def run(self, q0, max_phases: int = 10_000) -> RunResult:
         wall = time.perf_counter()
@@ -109,29 +108,28 @@ class Runner:
         guards = [(g, g.make(ctx)) for g in phase.guards + self.task.always]
         n_max = max(1, int(round(phase.timeout / dt)))
         hic = phase.reference.mode == "hic"
-        ref = np.full(24, np.nan)
+        ref = ctx.ref  # the reference buffer: the block writes it in place, anchors read the last one
         if not hic:
-            ctx.ref[:] = np.nan
-        tick = None
+            ref[:] = np.nan
+        on_tick = phase.on_tick
+        read, apply, truth, advance, record = plant.read, plant.apply, plant.truth, plant.step, log.record
         fired = None
         k = 0
+        m = read()
+        ctx.t, ctx.m = k0 * dt, m
+        tick = phase.reference.start(ctx, m)
         while True:
-            m = plant.read()
             t = k * dt
-            ctx.t, ctx.m = (k0 + k) * dt, m
-            if k == 0:
-                tick = phase.reference.start(ctx, m)
             if hic:
                 tick(t, m, ctx, ref)
                 tau, st = step.hic(m.q, m.w_meas, ref)
-                ctx.ref[:] = ref
             else:
                 tau, st = step.approach(m.q)
             d = step.read()
-            plant.apply(tau)
-            log.record(index, m, tau, st, d, ref if hic else self._nan_ref, plant.truth())
-            plant.step()
-            for h in phase.on_tick:
+            apply(tau)
+            record(index, m, tau, st, d, ref, truth())
+            advance()
+            for h in on_tick:
                 h(t, m, ctx)
             k += 1
             for g, pred in guards:
@@ -140,6 +138,8 @@ class Runner:
                     break
             if fired is not None or k >= n_max:
                 break
+            m = read()
+            ctx.t, ctx.m = (k0 + k) * dt, m
         self.k = k0 + k
         outcome = fired.outcome if fired else phase.on_timeout
         self._goto = outcome.target
