@@ -65,6 +65,15 @@ def test_guarded_touch_finds_a_table_1_cm_off_its_configured_height(setup, dz):
     assert not failed(o), failed(o)
 
 
+def test_no_surface_within_the_overtravel_retreats_with_no_contact(setup):
+    """Table 4 cm lower than configured (beyond touch_overtravel): the guarded descent ends on its
+    timeout, the outcome is a retreat and the failure is named."""
+    o = run_one(setup, RunSpec(params=QUICK, plant=PlantParams(perturbations=(ShiftSupport(-0.04),))))
+    assert (o.result.status, o.result.failure) == ("retreated", "no_contact")
+    assert [r.name for r in o.result.records][-2:] == ["touch", "retreat"]
+    assert o.metrics["peak_force_N"] == 0.0
+
+
 def test_no_force_reference_in_the_air(setup):
     """Until the touch guard fires, z is position-controlled with F_des = 0 (issue 8: the force reference
     used to ramp from 17 s, the contact came at 18.3 s)."""

@@ -40,15 +40,24 @@ class Job:
     label: str            # log_<label>.npz
     group: str            # "seeds" (combined into the headline gates), "300hz", "wipe"
     spec: RunSpec
+    plots: tuple[str, ...] = ()   # plots.PLOTS names drawn from this run's log, in the worker
+    prefix: str = ""              # of the plot file names
+    render: bool = False          # task.png from this run
 
 
-def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | None) -> list[Job]:
-    out = [Job(f"seed{s}", "seeds", RunSpec("drag_to_edge", params, plant, dict(controller), s)) for s in seeds]
+def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | None, plots: bool = True,
+         render: bool = True) -> list[Job]:
+    """The demo's runs; the first seed's and the wipe's draw their plots (and the picture) in their worker."""
+    from hicgen.tasks.plots import PLOTS
+
+    out = [Job(f"seed{s}", "seeds", RunSpec("drag_to_edge", params, plant, dict(controller), s),
+               tuple(PLOTS) if plots and i == 0 else (), "", render and i == 0) for i, s in enumerate(seeds)]
     if also_300hz:
         out.append(Job(f"seed{seeds[0]}_300hz", "300hz", RunSpec("drag_to_edge", params, PLANT_300HZ,
                                                                   {**controller, **CONTROLLER_300HZ}, seeds[0])))
     if wipe is not None:
-        out.append(Job(f"wipe_seed{seeds[0]}", "wipe", RunSpec("wipe", wipe, plant, dict(controller), seeds[0])))
+        out.append(Job(f"wipe_seed{seeds[0]}", "wipe", RunSpec("wipe", wipe, plant, dict(controller), seeds[0]),
+                       ("force", "pose_errors") if plots else (), "wipe_"))
     return out
 
 
@@ -71,10 +80,17 @@ def run_job(job: Job, out: Path) -> dict:
           f"{m.get('sim_time_s') or 0:.1f} s simulated in {m.get('wall_time_s') or 0:.1f} s "
           f"({m.get('realtime_factor') or 0:.1f}x real time)"
           + (f"\n{m['error']}" if m.get("error") else ""), flush=True)
+    files, pictures = [], None
+    if path and job.plots:
+        from hicgen.tasks.plots import write_plots
+
+        files = write_plots(path, out, prefix=job.prefix, which=job.plots)
+    if path and job.render:
+        pictures = render_log(_SETUP.cfg, path, out)
     return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
                          control_hz=job.spec.plant.control_hz, log=path.name if path else None,
                          status=m.get("status"), failure=m.get("failure"), gates=o.gates,
-                         failed_gates=o.failed_gates, metrics=m))
+                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures))
 
 
 def _worker(args):
@@ -106,11 +122,12 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
     out.mkdir(parents=True, exist_ok=True)
     wall = time.perf_counter()
     setup = Setup.build(cfg, ctrl)
-    job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe)
+    job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe, plots, render)
+    job_list.sort(key=lambda j: not (j.plots or j.render))  # the runs that also draw go first
     print(f"{len(job_list)} runs on {min(len(job_list), workers or os.cpu_count() or 1)} processes: "
           + ", ".join(j.label for j in job_list), flush=True)
     runs = run_jobs(setup, job_list, out, workers)
-    wall = time.perf_counter() - wall
+    wall = time.perf_counter() - wall  # runs, their plots and the picture
     by_group = {g: [r for r in runs if r["group"] == g] for g in ("seeds", "300hz", "wipe")}
     gates = combine([r["gates"] for r in by_group["seeds"]])
     groups = {g: dict(gates=combine([r["gates"] for r in rs]), passed=all(not r["failed_gates"] for r in rs))
@@ -125,16 +142,10 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
         timing=dict(wall_s=wall, simulated_s=sim, realtime_factor_overall=sim / wall,
                     realtime_factor_per_run={r["label"]: r["metrics"].get("realtime_factor") for r in runs},
                     processes=min(len(job_list), workers or os.cpu_count() or 1)))
-    first = out / f"log_seed{seeds[0]}.npz"
-    if plots and first.is_file():
-        from hicgen.tasks.plots import write_plots
-
-        summary["plots"] = write_plots(first, out)
-        wipe_log = out / f"log_wipe_seed{seeds[0]}.npz"
-        if wipe_log.is_file():
-            summary["plots"] += write_plots(wipe_log, out, prefix="wipe_", which=("force", "pose_errors"))
-    if render and first.is_file():
-        summary["pictures"] = render_log(cfg, first, out)
+    summary["plots"] = [f for r in runs for f in r.pop("plots")]
+    summary["pictures"] = next((r["pictures"] for r in runs if r["pictures"]), {})
+    for r in runs:
+        r.pop("pictures")
     (out / "summary.json").write_text(dumps(summary))
     return summary
 

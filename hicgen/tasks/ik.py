@@ -27,7 +27,7 @@ class IKSolver:
         lo, hi = model.lowerPositionLimit + margin, model.upperPositionLimit - margin
         q_near = np.asarray(q_near, float)
         seeds = [q_near] + [rng.uniform(lo, hi) for _ in range(n_seeds)]
-        solutions = []
+        solutions, I6 = [], np.eye(6)
         for q in seeds:
             q = q.copy()
             for _ in range(200):
@@ -37,9 +37,14 @@ class IKSolver:
                     break
                 J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
                 J = pin.Jlog6(data.oMf[fid].actInv(target)) @ J
-                dq = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
-                null = np.eye(model.nv) - np.linalg.pinv(J) @ J
-                q = q + dq + 0.1 * null @ (q_near - q)
+                JJt = J @ J.T
+                dq = J.T @ np.linalg.solve(JJt + 1e-6 * I6, err)
+                v = q_near - q
+                try:  # exact null-space projection of the pull toward q_near (J (I - J+ J) = 0)
+                    v = v - J.T @ np.linalg.solve(JJt, J @ v)
+                except np.linalg.LinAlgError:
+                    v = v - np.linalg.pinv(J) @ (J @ v)
+                q = q + dq + 0.1 * v
             if err @ err < tol**2 and np.all(q >= lo) and np.all(q <= hi):
                 solutions.append(q)
         if not solutions:

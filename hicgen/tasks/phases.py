@@ -78,7 +78,8 @@ class Context:
     def __init__(self, rt, stepper, dt: float, params: Any, setup: Any):
         self.rt, self.step, self.dt, self.params, self.setup = rt, stepper, dt, params, setup
         self.d = stepper.diag          # views: ws_F, x, qd, latched, ... (updated each tick)
-        self.ref = np.full(24, np.nan)  # last HIC reference: x_des, xd_des, xdd_des, F_des, s
+        self.ref = stepper.ref          # the HIC reference buffer (x_des, xd_des, xdd_des, F_des, s): the
+        self.ref[:] = np.nan            # blocks write it in place, the runtime reads it, anchors read the last
         self.vars: dict[str, Any] = {}
         self.results: dict[str, Any] = {}
         self.t = 0.0

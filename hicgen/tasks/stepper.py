@@ -48,6 +48,7 @@ class Stepper:
         self.buf = np.zeros(i)
         self.diag = Diagnostics(self.buf, layout)
         self._q, self._w, self._ref, self._tau = np.zeros(self.n), np.zeros(6), np.zeros(24), np.zeros(self.n)
+        self.ref = self._ref  # callers may write the reference here and pass it back (no copy)
         c, handle = getattr(rt, "_c", None), getattr(rt, "_buf", None)
         self.fast = c is not None and handle is not None
         if self.fast:
@@ -62,7 +63,9 @@ class Stepper:
         """One HIC step with the 24 reference values (blocks.X, XD, XDD, F, S)."""
         if not self.fast:
             return self.rt.step_hic(q, w_meas, ref[X], ref[XD], ref[XDD], ref[F], ref[S])
-        self._q[:], self._w[:], self._ref[:] = q, w_meas, ref
+        self._q[:], self._w[:] = q, w_meas
+        if ref is not self._ref:
+            self._ref[:] = ref
         st = self._hic()
         return self._tau.copy(), int(st)
 
