@@ -84,7 +84,11 @@ def run_job(job: Job, out: Path) -> dict:
     if path and job.plots:
         from hicgen.tasks.plots import write_plots
 
-        files = write_plots(path, out, prefix=job.prefix, which=job.plots)
+        try:
+            files = write_plots(path, out, prefix=job.prefix, which=job.plots)
+        except Exception as exc:  # a plot bug must not lose the runs' summary; it is reported
+            print(f"[{job.label}] plots failed: {exc!r}", flush=True)
+            m["plot_error"] = repr(exc)
     if path and job.render:
         pictures = render_log(_SETUP.cfg, path, out)
     return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
