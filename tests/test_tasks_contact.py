@@ -4,7 +4,6 @@ failure, the re-tare absorbs an F/T bias drift, and the wipe task passes its own
 
 import dataclasses
 
-import mujoco
 import numpy as np
 import pytest
 

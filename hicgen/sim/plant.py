@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from typing import Mapping, Protocol, Sequence
+from typing import Protocol, Sequence
 
 import mujoco
 import numpy as np
@@ -86,7 +86,7 @@ class TwinPlant:
     """The MuJoCo twin as a Plant; every id it reads is resolved once here."""
 
     def __init__(self, cfg: RobotConfig, params: PlantParams = PlantParams(),
-                 tracked: Mapping[str, str] | Sequence[str] = TRACKED_FRAMES):
+                 tracked: Sequence[str] = TRACKED_FRAMES):
         self.cfg, self.p = cfg, params
         self._model0 = twin.build_model(cfg, params.scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
         self.model = self._model0
@@ -168,7 +168,8 @@ class TwinPlant:
         return self._object_ws(self.data.xpos[self.obj], self.data.xmat[self.obj])
 
     def _object_ws(self, b_p, b_R_flat) -> np.ndarray:
-        """(plain floats: 3x3 products cost more in numpy)"""
+        """ws position and yaw from a base position and a row-major rotation (plain floats: numpy costs
+        more than the arithmetic on 3-vectors)."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._ws_R_b
         px, py, pz = b_p.tolist()
         bx, by, bz = self._b_p_ws

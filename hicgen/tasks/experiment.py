@@ -17,7 +17,6 @@ from hicgen.sim.plant import PlantParams, TwinPlant
 from hicgen.tasks import drag_to_edge, wipe
 from hicgen.tasks.gates import RunView, evaluate
 from hicgen.tasks.params import DragToEdgeParams
-from hicgen.tasks.runlog import RunLog
 from hicgen.tasks.runner import RunResult, Runner
 
 TASKS: dict[str, Callable] = {"drag_to_edge": drag_to_edge.build, "wipe": wipe.build}
