@@ -20,7 +20,7 @@ def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
 
     from hicgen.sim import twin
 
-    from hicgen.sim.ik import solve_ik
+    from hicgen.ik import solve_ik
 
     scene = twin.SceneParams()
     model = twin.build_model(cfg, scene, robot_gravcomp=cfg.gravity_compensated_by_robot)

@@ -70,25 +70,28 @@ def _controller(args):
 
 
 def _demo(args) -> int:
-    from hicgen.sim.demo import print_summary, run_demo
+    from hicgen.tasks.demo import print_summary, run_demo
 
     ctrl = _controller(args)
-    seeds = tuple(range(args.seeds))
     out = Path(args.out) if args.out else ROOT / "out" / "demo"
-    summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=seeds, render=not args.no_render, also_300hz=True,
-                       params=ctrl.config_params())
+    summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render)
     print_summary(summary, out)
-    return 0 if summary["passed"] else 1
+    return 0 if summary["passed"] else 1  # a failed gate fails `hicgen demo` / `make demo`
 
 
 def _scenarios(args) -> int:
-    from hicgen.sim.seed_scenarios import run
+    from hicgen.tasks.seed_scenarios import run
 
     ctrl = _controller(args)
     out = Path(args.out) if args.out else ROOT / "out" / "scenarios"
     rows = run(ctrl.robot.cfg, ctrl, out)
     print(f"wrote {out}/scenarios.json")
-    return 0 if all(not r.get("gates_failed") or r.get("expected_to_fail") for r in rows) else 1
+    unexpected = [r["scenario"] for r in rows if not r["as_expected"]]
+    if unexpected:
+        print(f"hicgen: scenarios whose failed gates differ from their expectation: {'; '.join(unexpected)}",
+              file=sys.stderr)
+        return 1
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

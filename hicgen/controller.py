@@ -141,6 +141,54 @@ class Diagnostics(dict):
     __getattr__ = dict.__getitem__
 
 
+class DiagnosticsView:
+    """Live numpy views into one diagnostics struct (refreshed by FastStep.read): vector fields are
+    arrays, scalar fields read as numbers; d.ws_F or d["ws_F"]."""
+
+    def __init__(self, struct: ct.Structure):
+        self._struct, self._views, self._scalar = struct, {}, {}
+        for name, ctype in type(struct)._fields_:
+            is_array = issubclass(ctype, ct.Array)
+            base = ctype._type_ if is_array else ctype
+            dtype = np.uint32 if base is ct.c_uint32 else np.float64
+            count = ctype._length_ if is_array else 1
+            view = np.frombuffer(struct, dtype=dtype, count=count, offset=getattr(type(struct), name).offset)
+            self._views[name] = view
+            self._scalar[name] = not is_array
+
+    def __getattr__(self, name):
+        try:
+            view, scalar = self.__dict__["_views"][name], self.__dict__["_scalar"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+        return (int(view[0]) if view.dtype == np.uint32 else float(view[0])) if scalar else view
+
+    __getitem__ = __getattr__
+
+    def names(self) -> list[str]:
+        return list(self._views)
+
+
+class FastStep:
+    """A runtime stepped from preallocated buffers bound once, without per-call marshalling (the shape
+    of a real-time loop: write q, w, ref in place, call, read tau and the diagnostics views).
+    ref is the HIC reference struct as 24 doubles: x_des, xd_des, xdd_des (6 each), F_des, s (3 each)."""
+
+    def __init__(self, rt: "Runtime"):
+        n, c, buf = rt.n, rt._c, rt._buf
+        self.q, self.w, self.tau = np.zeros(n), np.zeros(6), np.zeros(n)
+        self._ref = rt._Ref()
+        self.ref = np.frombuffer(self._ref, dtype=float)
+        self._diag = rt._Diag()
+        self.diag = DiagnosticsView(self._diag)
+        ptr = lambda a: a.ctypes.data_as(_DBL_P)  # noqa: E731
+        q, w, tau, ref, diag = ptr(self.q), ptr(self.w), ptr(self.tau), ct.byref(self._ref), ct.byref(self._diag)
+        f_hic, f_app, f_diag = c["step_hic"], c["step_approach"], c["get_diagnostics"]
+        self.hic = lambda: int(f_hic(buf, q, w, ref, tau))
+        self.approach = lambda with_ft=False: int(f_app(buf, q, w if with_ft else None, tau))
+        self.read = lambda: f_diag(buf, diag)
+
+
 class Runtime:
     """One controller instance of the C runtime: init with params, then step per control period."""
 
@@ -276,6 +324,10 @@ class Runtime:
         st = self._c["step_hic"](self._buf, q.ctypes.data_as(_DBL_P), w.ctypes.data_as(_DBL_P), ct.byref(self._ref),
                                   self._tau_p)
         return self._tau.copy(), int(st)
+
+    def fast(self) -> FastStep:
+        """Buffers and bound calls for a tight loop (see FastStep)."""
+        return FastStep(self)
 
     def tare_start(self, samples: int) -> int:
         return int(self._c["tare_start"](self._buf, ct.c_uint32(int(samples))))

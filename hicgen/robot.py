@@ -25,23 +25,30 @@ def rpy_to_R(rpy) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Workspace:
-    """The table frame ws: z up the table normal, origin on the table top, constant pose in the base."""
+    """The table frame ws: z up the table normal, origin on the table top, constant pose in the base:
+    b_p = b_p_ws + b_R_ws ws_p. The one implementation (law, reference, tasks and gates use it)."""
 
     b_R_ws: np.ndarray
     b_p_ws: np.ndarray
+
+    @classmethod
+    def from_config(cls, cfg: RobotConfig) -> "Workspace":
+        return cls(rpy_to_R(cfg.frames.ws.rpy), np.array(cfg.frames.ws.position, dtype=float))
 
     @property
     def ws_R_b(self) -> np.ndarray:
         return self.b_R_ws.T
 
-    def point_to_base(self, ws_p) -> np.ndarray:
-        return self.b_p_ws + self.b_R_ws @ np.asarray(ws_p, dtype=float)
+    def to_b(self, ws_p) -> np.ndarray:
+        """Base coordinates of ws points (3) or (N, 3)."""
+        return self.b_p_ws + np.asarray(ws_p, float) @ self.b_R_ws.T
 
-    def point_from_base(self, b_p) -> np.ndarray:
-        return self.b_R_ws.T @ (np.asarray(b_p, dtype=float) - self.b_p_ws)
+    def from_b(self, b_p) -> np.ndarray:
+        """ws coordinates of base points (3) or (N, 3)."""
+        return (np.asarray(b_p, float) - self.b_p_ws) @ self.b_R_ws
 
-    def pose_to_base(self, ws_p, ws_R) -> pin.SE3:
-        return pin.SE3(self.b_R_ws @ np.asarray(ws_R, dtype=float), self.point_to_base(ws_p))
+    def pose_to_b(self, ws_p, ws_R) -> pin.SE3:
+        return pin.SE3(self.b_R_ws @ np.asarray(ws_R, dtype=float), self.to_b(ws_p))
 
 
 class Robot:
@@ -78,7 +85,7 @@ class Robot:
         self.qd_limit = np.array(self.model.velocityLimit)
         self.torque_limits = self._torque_limits()
         self.q_home = self._vector(cfg.q_home, "robot.q_home", default=0.5 * (self.q_lower + self.q_upper))
-        self.ws = Workspace(rpy_to_R(cfg.frames.ws.rpy), np.array(cfg.frames.ws.position, dtype=float))
+        self.ws = Workspace.from_config(cfg)
         self.frame_id = {name: self.model.getFrameId(name) for name in cfg.exported_frames()}
         self.params = self._params()
 

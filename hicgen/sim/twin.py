@@ -63,6 +63,7 @@ class ContactForces:
     object_table: float
     links_table: float
     hand_object_ws: np.ndarray
+    hand_table_ws: np.ndarray  # (3) the force the hand exerts on the table, ws axes (the wipe's friction)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +126,7 @@ def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
     """Contact forces of the current contact set (those of the last mj_forward / mj_step)."""
     ids = _ids(model)
     hand_object = hand_table = 0.0
-    f_ho = [0.0, 0.0, 0.0]  # world axes
+    f_ho, f_ht = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]  # world axes
     per_link: dict[int, float] = {}
     obj, table, pad, links = ids.obj_geom, ids.table_geom, ids.pad, ids.link_geoms
     con = data.contact
@@ -137,7 +138,7 @@ def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
                 kinds.append(1.0 if g2 == obj else -1.0)  # the force acts on geom2 along the frame
             elif g1 == table or g2 == table:
                 rows.append(i)
-                kinds.append("table")
+                kinds.append(2.0 if g2 == table else -2.0)
         elif g1 == table or g2 == table:
             link = g1 if g2 == table else g2
             if link in links:
@@ -146,20 +147,23 @@ def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
     if rows:
         frames = con.frame
         for i, kind, (fn, f1, f2) in zip(rows, kinds, _frame_forces(model, data, ids, rows)):
-            if isinstance(kind, float):
-                hand_object += fn
+            if isinstance(kind, float):  # +-1: pad on the object, +-2: pad on the table (sign: geom2 is it)
+                f, sign = (f_ho, kind) if abs(kind) == 1.0 else (f_ht, kind / 2.0)
+                if abs(kind) == 1.0:
+                    hand_object += fn
+                else:
+                    hand_table += fn
                 n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[i].tolist()
-                f_ho[0] += kind * (fn * n0 + f1 * t0 + f2 * u0)
-                f_ho[1] += kind * (fn * n1 + f1 * t1 + f2 * u1)
-                f_ho[2] += kind * (fn * n2 + f1 * t2 + f2 * u2)
-            elif kind == "table":
-                hand_table += fn
+                f[0] += sign * (fn * n0 + f1 * t0 + f2 * u0)
+                f[1] += sign * (fn * n1 + f1 * t1 + f2 * u1)
+                f[2] += sign * (fn * n2 + f1 * t2 + f2 * u2)
             else:
                 per_link[kind] = per_link.get(kind, 0.0) + fn
     f_ho = np.array(f_ho)
     object_table = max(0.0, float(model.body_mass[ids.obj_body]) * ids.g_n - float(f_ho @ ids.ws_R_table[:, 2]))
     return ContactForces(hand_object=max(0.0, hand_object), hand_table=max(0.0, hand_table), object_table=object_table,
-                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ids.ws_R_table.T @ f_ho)
+                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ids.ws_R_table.T @ f_ho,
+                         hand_table_ws=ids.ws_R_table.T @ np.array(f_ht))
 
 
 def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData) -> float:
@@ -281,7 +285,7 @@ class PressController:
 
 def press_start_q(cfg: RobotConfig, scene: SceneParams, q0=None) -> np.ndarray:
     """IK pose with the pad 1 mm above the object's centre, tool down."""
-    from hicgen.sim.ik import solve_ik
+    from hicgen.ik import solve_ik
 
     z = scene.table_height_offset + scene.object_size[2] + scene.foam_thickness + 1e-3
     return solve_ik(cfg, (*scene.object_xy_ws, z), np.eye(3), np.array(robot_of(cfg).q_home if q0 is None else q0),
