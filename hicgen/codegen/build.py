@@ -23,6 +23,8 @@ WARNINGS = ["-std=c99", "-Wall", "-Wextra", "-Werror"]
 BASE_FLAGS = ["-fno-strict-aliasing", "-ffp-contract=off", "-fPIC"]
 DEFAULT_OPT = ("-O2",)
 LINK_FLAGS = ["-Wl,-Bsymbolic"]  # the library's internal calls bind to its own symbols
+LDLIBS = ["-lm"]
+# These flags are rendered into generated/<robot>/build.mk (hicgen/codegen/install.py) for `make lib`.
 
 
 def sources(gen_dir: Path) -> list[Path]:
@@ -68,7 +70,7 @@ def build_library(gen_dir: Path, name: str, opt=DEFAULT_OPT, cc: str = "gcc", bu
             subprocess.run([cc, *WARNINGS, *BASE_FLAGS, *opt, "-c", str(src), "-o", str(obj), f"-I{gen_dir}"],
                            check=True)
             objs.append(obj)
-        subprocess.run([cc, "-shared", *LINK_FLAGS, "-o", str(tmp / so.name), *map(str, objs), "-lm"], check=True)
+        subprocess.run([cc, "-shared", *LINK_FLAGS, "-o", str(tmp / so.name), *map(str, objs), *LDLIBS], check=True)
         subprocess.run(["ar", "rcs", str(tmp / f"lib{name}.a"), *map(str, objs)], check=True)
         for h in gen_dir.glob("*.h"):
             shutil.copy(h, tmp / h.name)

@@ -22,6 +22,7 @@ import jinja2
 import pinocchio as pin
 
 from hicgen import __version__, runtime_spec
+from hicgen.codegen import install
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.robot import Robot
 from hicgen.scene import write_scene
@@ -189,7 +190,8 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
             fault_reactions=_fault_reactions(),
             functions=[f.name() for f in named.values()], fn={k: f.name() for k, f in named.items()},
         )
-        for tpl, target in (("runtime.h.j2", f"{P}.h"), ("runtime.c.j2", f"{P}.c")):
+        ctx.update(install.context(P, __version__))  # clib: F/T calibration, build.mk, pkg-config, CMake
+        for tpl, target in (("runtime.h.j2", f"{P}.h"), ("runtime.c.j2", f"{P}.c"), *install.templates(P)):
             (tmp / target).write_text(env.get_template(tpl).render(**ctx))
         # the MuJoCo twin, for a user's viewer (the sim rebuilds it exactly)
         write_scene(cfg, tmp / "scene.xml")
