@@ -8,7 +8,7 @@ VENV_STAMP := $(VENV)/.installed
 PYTHON3    ?= python3
 GEN        := generated/$(ROBOT)
 
-.PHONY: setup exporter generate generate-all check-generated inspect test demo scenarios fuzz bench clean
+.PHONY: setup exporter generate generate-all check-generated inspect test demo scenarios fuzz bench clean lib install examples
 
 setup: $(VENV_STAMP)
 
@@ -60,6 +60,28 @@ scenarios: $(VENV_STAMP)
 FUZZ_FLAGS ?=
 fuzz: $(VENV_STAMP)
 	$(PY) fuzz/run.py $(FUZZ_FLAGS)
+
+# --- clib: the C library, no Python needed (plain make + cc over the committed generated/<robot>/) -------
+# `make lib`: build/lib/<robot>/libhicgen_<robot>.{a,so} with the flags of hicgen/codegen/build.py (read
+# from generated/<robot>/build.mk). `make install PREFIX=<dir>`: headers, libraries, pkg-config file,
+# CMake package (find_package(hicgen_<robot>), target hicgen::<robot>). Every shipped robot, or ROBOT=...
+PREFIX     ?= /usr/local
+LIB_ROBOTS := $(if $(filter command line environment,$(origin ROBOT)),$(ROBOT),$(SHIPPED))
+LIB_MAKE    = $(MAKE) --no-print-directory -f hicgen/codegen/lib.mk GEN=generated/$$r OUT=build/lib/$$r
+
+lib:
+	@for r in $(LIB_ROBOTS); do $(LIB_MAKE) lib || exit 1; done
+
+install:
+	@for r in $(LIB_ROBOTS); do $(LIB_MAKE) install PREFIX=$(PREFIX) DESTDIR=$(DESTDIR) || exit 1; done
+
+# The plain-C closed loop on MuJoCo's C API (examples/c; MuJoCo from the venv's wheel) and the
+# ros2_control/FRI-shaped C++ example (examples/cpp, LWR4+). Run: make -C examples/c run; make -C examples/cpp run
+examples: | $(VENV_STAMP)
+	@$(MAKE) --no-print-directory lib ROBOT="$(sort $(ROBOT) lwr4plus)"
+	$(MAKE) --no-print-directory -C examples/c ROBOT=$(ROBOT) PYTHON=$(abspath $(PY))
+	$(MAKE) --no-print-directory -C examples/cpp
+# --- end clib ------------------------------------------------------------------------------------------
 
 BENCH_FLAGS ?=
 
