@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "8e2cc75766e556aa1a23c84254bdc0fb"; }
+const char *panda_build_id(void) { return "18450d03cc36424f985611fbd6734518"; }
