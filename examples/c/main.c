@@ -42,17 +42,22 @@ typedef struct {
   int calibration_samples;
 } task_params_t;
 
+/* the values of hicgen/sim/scenarios.py's TaskParams where the phase is the same */
 static const task_params_t TASK_DEFAULT = {
-  5.0, 1.5, 0.05, 5.0, 0.005, 0.03, 3.0, 0.01, 0.005, 1.0, 0.02, 1.0, 0.5, 1.0, 0.05,
-  8, 0.25, 1.0, 0.4, 101,
+  .F_des = 5.0, .damage_factor = 1.5, .overhang = 0.05, .drag_time = 5.0, .drag_margin = 0.005, .hover = 0.03,
+  .approach_time = 3.0, .descend_clearance = 0.01, .touch_speed = 0.005, .touch_force = 1.0, .touch_travel = 0.02,
+  .press_time = 1.0, .settle_time = 0.5, .hold_time = 1.0, .lift = 0.05,
+  .calibration_poses = 8, .calibration_height = 0.25, .calibration_move = 1.0, .calibration_settle = 0.4,
+  .calibration_samples = 101,
 };
 
 /* wrist offsets (last three joints) from the calibration centre pose: S tilted in several directions */
 static const double CAL_OFFSETS[10][3] = {{0, 0, 0}, {0, 0.6, 0}, {0, -0.6, 0}, {0.8, 0.5, 1.2}, {-0.8, 0.5, -1.2},
                                           {1.2, -0.5, 0.6}, {-1.2, -0.5, 2.0}, {0, 0.9, -1.5}, {0.5, -0.9, -0.8},
                                           {-0.4, 0.3, 2.6}};
-/* the twin's F/T bias (hicgen/sim/sensor.py, identified on the Pisa setup) and an ATI Mini45's noise */
+/* the twin's F/T bias (hicgen/sim/sensor.py, identified on the Pisa setup) and an ATI Mini45's noise (N, Nm) */
 static const double SENSOR_BIAS[6] = {-0.40, 7.88, -1.02, -0.749, -0.082, 0.013};
+static const double SENSOR_NOISE[2] = {0.05, 0.0025};
 
 /* ------------------------------------------------------------------------------ the loop */
 #define MAX_PHASES 32
@@ -464,7 +469,7 @@ int main(int argc, char **argv) {
     die("the library does not match its headers (rebuild: make lib)");
   if (plant_load(&T.plant, scene, NJ, err, (int)sizeof err)) die(err);
   if (plant_reset_home(&T.plant)) die("scene has no keyframe \"home\"");
-  plant_set_sensor(&T.plant, SENSOR_BIAS, 0.05 * noise, 0.0025 * noise, seed);
+  plant_set_sensor(&T.plant, SENSOR_BIAS, SENSOR_NOISE[0] * noise, SENSOR_NOISE[1] * noise, seed);
   plant_q(&T.plant, q_home);
 
   HIC(default_params)(&T.par); /* the config's [controller] values, as generated */

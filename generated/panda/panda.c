@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "18450d03cc36424f985611fbd6734518"; }
+const char *panda_build_id(void) { return "3c9ec6b1d339017a3e8879323e8b8dc5"; }

@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "5e457513f2aec5795993bfc19d7d6cd9"; }
+const char *ur5_build_id(void) { return "ae2440d9af1b124fd4aa46878faa6218"; }
