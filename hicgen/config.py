@@ -11,11 +11,12 @@ needs is read here; nothing in hicgen is specific to one robot. Tables and their
   [frames]         base, sensor, end_effector; [frames.ws] position, rpy: the table frame in the base
   [null_space]     task = "posture" (default) or "elbow" (position_frame, attitude_frame)
   [controller]     runtime parameters (hicgen.runtime_spec.PARAMS: units and ranges)
-  [task]           the experiments' geometry (read by hicgen.tasks)
+  [task]           the experiments' geometry and parameters (hicgen.tasks.params: geometry, contact,
+                   calibration, gates, drag, wipe)
 
 Unknown tables and keys are errors. Checks that need the model (vector lengths against the number of
 joints, frame names, bounds taken from the URDF's limits) are made by hicgen.robot.Robot, with the
-same file-and-field messages. Imports only the leaf modules runtime_spec and urdf_import.
+same file-and-field messages. Imports only the leaf modules runtime_spec, urdf_import and tasks.params.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import tomllib
 from pathlib import Path
 
 from hicgen import runtime_spec, urdf_import
+from hicgen.tasks import params as task_params
 
 
 class ConfigError(ValueError):
@@ -97,7 +99,7 @@ class RobotConfig:
     frames: Frames
     null_space: NullSpace
     controller: dict[str, tuple[float, ...]]  # the [controller] values given (validated against the spec)
-    task: dict                                # the raw [task] table (validated by hicgen.tasks)
+    task: task_params.TaskConfig              # [task]: the experiments' geometry and parameters
 
     def exported_frames(self) -> tuple[str, ...]:
         """Frames whose pose, Jacobian and drift the exporter writes (no duplicates)."""
@@ -269,9 +271,10 @@ def load_robot_config(path: str | Path) -> RobotConfig:
 
     null_space = _null_space(top.table("null_space", required=False))
     controller = _controller(top.table("controller"), null_space.task)
-    task = top.raw("task", {})
-    if not isinstance(task, dict):
-        raise ConfigError(f"{path}: [task] must be a table")
+    try:
+        task = task_params.task_config(top.raw("task", {}), path)
+    except task_params.TaskConfigError as exc:
+        raise ConfigError(str(exc)) from None
     top.done()
     return RobotConfig(
         path=path, name=name, urdf=urdf, urdf_provenance=provenance, euler=euler,

@@ -39,6 +39,7 @@ RULES = [
     ("exporter", ("hicgen.sim", "hicgen.tasks", "hicgen.symbolic", "hicgen.reference"), "one way"),
     ("runtime_spec", ("hicgen",), "a leaf: pure data"),
     ("urdf_import", ("hicgen",), "a leaf"),
+    ("tasks/params", ("hicgen",), "a leaf (the config reads [task] with it)"),
     ("config", ("hicgen.robot", "hicgen.sim", "hicgen.codegen", "hicgen.symbolic", "hicgen.controller"),
      "config imports only the leaf modules"),
 ]
@@ -51,7 +52,8 @@ def test_dependency_rule(sub, forbidden, why):
         bad = [m for m in imports_of(path) if m.startswith(forbidden) and not m.startswith("hicgen.runtime_spec")
                and not (sub == "config" and m in ("hicgen.runtime_spec", "hicgen.urdf_import"))]
         if sub == "config":
-            bad = [m for m in bad if m not in ("hicgen", "hicgen.runtime_spec", "hicgen.urdf_import")]
+            bad = [m for m in bad if m not in ("hicgen", "hicgen.runtime_spec", "hicgen.urdf_import", "hicgen.tasks",
+                                               "hicgen.tasks.params")]
         found += [(path.name, m) for m in bad]
     assert not found, f"{why}: {found}"
 

@@ -18,6 +18,7 @@ import numpy as np
 from hicgen.sim import twin
 from hicgen.sim.plant import PlantParams
 from hicgen.tasks.experiment import RunSpec, dumps, jsonable, run_one
+from hicgen.tasks.geometry import scene_of_geometry
 from hicgen.tasks.gates import combine
 from hicgen.tasks.params import DragToEdgeParams, WipeParams
 from hicgen.tasks.setup import Setup
@@ -29,9 +30,9 @@ CONTROLLER_300HZ: dict = {}
 
 _SETUP: Setup | None = None  # set before the worker pool forks
 
-# What `hicgen demo` runs (the config's [task] table will set these).
-DEMO_PARAMS = DragToEdgeParams()
-DEMO_WIPE: WipeParams | None = WipeParams()
+# What `hicgen demo` runs; None: the config's [task] table (drag, wipe) and its geometry's scene.
+DEMO_PARAMS: DragToEdgeParams | None = None
+DEMO_WIPE: WipeParams | None | str = "config"
 DEMO_300HZ = True
 
 
@@ -53,7 +54,9 @@ def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | 
     out = [Job(f"seed{s}", "seeds", RunSpec("drag_to_edge", params, plant, dict(controller), s),
                tuple(PLOTS) if plots and i == 0 else (), "", render and i == 0) for i, s in enumerate(seeds)]
     if also_300hz:
-        out.append(Job(f"seed{seeds[0]}_300hz", "300hz", RunSpec("drag_to_edge", params, PLANT_300HZ,
+        plant_300 = dataclasses.replace(plant, control_hz=PLANT_300HZ.control_hz,
+                                        scene=dataclasses.replace(plant.scene, timestep=PLANT_300HZ.scene.timestep))
+        out.append(Job(f"seed{seeds[0]}_300hz", "300hz", RunSpec("drag_to_edge", params, plant_300,
                                                                   {**controller, **CONTROLLER_300HZ}, seeds[0])))
     if wipe is not None:
         out.append(Job(f"wipe_seed{seeds[0]}", "wipe", RunSpec("wipe", wipe, plant, dict(controller), seeds[0]),
@@ -114,14 +117,16 @@ def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None =
 
 
 def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | None = None,
-             plant: PlantParams = PlantParams(), controller: dict | None = None, also_300hz: bool | None = None,
+             plant: PlantParams | None = None, controller: dict | None = None, also_300hz: bool | None = None,
              wipe: WipeParams | None | str = "default", render: bool = True, plots: bool = True,
              workers: int | None = None) -> dict:
     """Every run, then summary.json; params/also_300hz/wipe default to DEMO_PARAMS/DEMO_300HZ/DEMO_WIPE
     (wipe=None: no wipe run)."""
-    params = DEMO_PARAMS if params is None else params
+    params = (DEMO_PARAMS or cfg.task.drag) if params is None else params
     also_300hz = DEMO_300HZ if also_300hz is None else also_300hz
     wipe = DEMO_WIPE if wipe == "default" else wipe
+    wipe = cfg.task.wipe if wipe == "config" else wipe
+    plant = PlantParams(scene=scene_of_geometry(cfg.task.geometry)) if plant is None else plant
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     wall = time.perf_counter()

@@ -1,9 +1,15 @@
 """Task parameters: every duration (s), force (N), distance (m) and angle (rad) a task uses, named,
-with its unit. These are the fields the config's [task] table will carry (the lead wires it)."""
+with its unit, and the task geometry the robot is told about. The config's [task] table carries
+them (sub-tables geometry, contact, calibration, gates, drag, wipe; `task_config` parses and checks
+it, every error naming the file and the dotted field). A leaf module: imports nothing of hicgen."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import typing
+
+import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,3 +92,126 @@ class WipeParams(ContactTaskParams):
     wipe_turns: float = 1.0      # circle turns
     line_length: float = 0.10    # m, line stroke along -y_ws
     wipe_settle: float = 0.5     # s, pressing at the end of the path
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskGeometry:
+    """Configured task geometry in ws (m, rad): [task.geometry]; the twin builds this scene (the true plant may
+    differ by SceneParams' true-plant fields). Defaults: the LWR4+ demo's."""
+
+    table_size_xy: tuple[float, float] = (0.6, 0.8)     # table top along x_ws, y_ws
+    table_edge_x_ws: float = 0.15                        # the border the object is dragged over (+x)
+    table_center_y_ws: float = 0.0
+    object_xy_ws: tuple[float, float] = (0.0, 0.0)      # object centre as placed
+    object_size: tuple[float, float, float] = (0.150, 0.100, 0.003)
+    surface_layer: float = 0.0                           # compliant layer on the object top (the seed's foam)
+    tool_yaw: float = 0.0                                # psi of E during the task (tool down: theta = phi = 0)
+    wipe_radius: float = 0.05                            # wipe circle, from the object centre toward -y_ws
+
+    @property
+    def object_top_z(self) -> float:
+        """Height of the expected contact surface on the object (ws z)."""
+        return self.object_size[2] + self.surface_layer
+
+    def attitude(self) -> np.ndarray:
+        return np.array([self.tool_yaw, 0.0, 0.0])
+
+    def on_table(self, ws_xy, margin: float = 0.0) -> np.ndarray:
+        """Whether ws points (N, 2) lie over the table top, inflated by margin."""
+        xy = np.atleast_2d(ws_xy)
+        x0 = self.table_edge_x_ws - self.table_size_xy[0]
+        return ((xy[:, 0] >= x0 - margin) & (xy[:, 0] <= self.table_edge_x_ws + margin)
+                & (np.abs(xy[:, 1] - self.table_center_y_ws) <= self.table_size_xy[1] / 2 + margin))
+
+
+class TaskConfigError(ValueError):
+    """A [task] table is malformed; the message names the file and the dotted field."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskConfig:
+    """The parsed [task] table: the geometry and the parameters of the two contact tasks."""
+
+    geometry: TaskGeometry = TaskGeometry()
+    drag: DragToEdgeParams = DragToEdgeParams()
+    wipe: WipeParams = WipeParams()
+
+
+_SHARED = {f.name for f in dataclasses.fields(ContactTaskParams)} - {"calibration", "gates"}
+
+
+def task_config(table: dict, path) -> TaskConfig:
+    """[task] -> TaskConfig: [task.geometry], [task.contact] (shared by both tasks), [task.calibration],
+    [task.gates], [task.drag], [task.wipe] (the task's own fields). Unknown tables or keys are errors."""
+    _known(table, {"geometry", "contact", "calibration", "gates", "drag", "wipe"}, "task", path)
+    geometry = _build(TaskGeometry, table.get("geometry", {}), "task.geometry", path)
+    calibration = _build(CalibrationParams, table.get("calibration", {}), "task.calibration", path)
+    gates = _build(GateLimits, table.get("gates", {}), "task.gates", path)
+    contact = _fields(table.get("contact", {}), _SHARED, "task.contact", path)
+    shared = dict(_convert(ContactTaskParams, contact, "task.contact", path), calibration=calibration, gates=gates)
+    out = {}
+    for key, cls in (("drag", DragToEdgeParams), ("wipe", WipeParams)):
+        own = {f.name for f in dataclasses.fields(cls)} - _SHARED - {"calibration", "gates"}
+        values = _convert(cls, _fields(table.get(key, {}), own, f"task.{key}", path), f"task.{key}", path)
+        try:
+            out[key] = cls(**shared, **values)
+        except (TypeError, ValueError) as exc:
+            raise TaskConfigError(f"{path}: [task.{key}]: {exc}") from None
+    return TaskConfig(geometry, out["drag"], out["wipe"])
+
+
+def _known(table, keys, where, path) -> None:
+    if not isinstance(table, dict):
+        raise TaskConfigError(f"{path}: [{where}] must be a table, got {type(table).__name__}")
+    unknown = sorted(set(table) - set(keys))
+    if unknown:
+        raise TaskConfigError(f"{path}: unknown field(s) in [{where}]: {', '.join(unknown)}")
+
+
+def _fields(table, keys, where, path) -> dict:
+    _known(table, keys, where, path)
+    return dict(table)
+
+
+def _build(cls, table, where, path):
+    _known(table, {f.name for f in dataclasses.fields(cls)}, where, path)
+    return cls(**_convert(cls, table, where, path))
+
+
+def _convert(cls, values: dict, where: str, path) -> dict:
+    """Each value checked against the dataclass field's annotation (float, int, bool, str, tuples, None)."""
+    hints = typing.get_type_hints(cls)
+    out = {}
+    for key, v in values.items():
+        out[key] = _value(hints[key], v, f"{where}.{key}", path)
+    return out
+
+
+def _value(hint, v, field, path):
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", typing.Union)) and type(None) in args:
+        if v is None:
+            return None
+        return _value(next(a for a in args if a is not type(None)), v, field, path)
+    if origin is tuple:
+        n = None if (len(args) == 2 and args[1] is Ellipsis) else len(args)
+        if not isinstance(v, list) or (n is not None and len(v) != n):
+            raise TaskConfigError(f"{path}: field '{field}' must be a list of {n or 'some'} numbers, got {v!r}")
+        return tuple(_value(args[0], x, f"{field}[{i}]", path) for i, x in enumerate(v))
+    if hint is bool:
+        if not isinstance(v, bool):
+            raise TaskConfigError(f"{path}: field '{field}' must be true or false, got {v!r}")
+        return v
+    if hint is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise TaskConfigError(f"{path}: field '{field}' must be an integer, got {v!r}")
+        return v
+    if hint is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise TaskConfigError(f"{path}: field '{field}' must be a finite number, got {v!r}")
+        return float(v)
+    if hint is str:
+        if not isinstance(v, str):
+            raise TaskConfigError(f"{path}: field '{field}' must be a string, got {v!r}")
+        return v
+    raise TaskConfigError(f"{path}: field '{field}' has an unsupported type {hint}")

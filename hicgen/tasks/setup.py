@@ -34,7 +34,7 @@ class Setup:
             params = ctrl.config_params()
         except FileNotFoundError:  # a generated folder without its config: the values recorded at generation
             params = ctrl.default_params()
-        return cls(cfg, ctrl, model, ws, geometry or TaskGeometry(), IKSolver(model, cfg.frames.end_effector, ws),
+        return cls(cfg, ctrl, model, ws, geometry or cfg.task.geometry, IKSolver(model, cfg.frames.end_effector, ws),
                    SensorGravity(model, cfg.frames.sensor), params)
 
     def with_geometry(self, geometry: TaskGeometry) -> "Setup":
