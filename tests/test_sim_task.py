@@ -77,14 +77,18 @@ class NaNReading(Perturbation):
 
 
 def test_a_faulted_run_stops_and_still_writes_its_log_and_gates(setup, tmp_path):
-    """The F/T sensor dead mid-drag: the controller latches FT_INVALID and retracts, the task aborts
-    with the named failure, and the log and gates are still written."""
+    """The F/T sensor dead mid-drag: the controller latches FT_INVALID and retracts, the task holds
+    with the named failure while the runtime's reaction runs, and the log and gates are still written."""
     probe = run_one(setup, RunSpec(params=NO_CAL, seed=0))
     drag = next(r for r in probe.result.records if r.name == "drag")
     o = run_one(setup, RunSpec(params=NO_CAL, plant=PlantParams(perturbations=(NaNReading(drag.t_start + 1.0),)),
                                seed=0))
-    assert o.result.status == "aborted" and o.result.failure == "controller_fault"
+    assert o.result.status == "held" and o.result.failure == "controller_fault"
+    assert [r.name for r in o.result.records][-2:] == ["drag", "hold"]
     assert not o.gates["faults"]["pass"] and not o.gates["task_completed"]["pass"]
+    ws_z = o.view.ws_p_E()[:, 2]  # the runtime's RETRACT ran in the hold phase: the hand went up
+    held = o.result.log.arrays().phase == o.task.index("hold")
+    assert ws_z[held][-1] > ws_z[held][0] + 0.9 * setup.params["retract_distance"][0]
     o.save_log(tmp_path / "log.npz")
     log = np.load(tmp_path / "log.npz")
     assert np.all(np.isfinite(log["tau"])) and log["latched"].max() > 0

@@ -9,9 +9,9 @@ import numpy as np
 from hicgen.tasks import contact
 from hicgen.tasks.blocks import FORCE_Z, AxisMove, Hic, Press
 from hicgen.tasks.gates import Gate, contact_task_gates, overhang_m
-from hicgen.tasks.guards import fault_latched
+from hicgen.tasks.guards import fault_new
 from hicgen.tasks.params import DragToEdgeParams
-from hicgen.tasks.phases import Phase, Task, abort
+from hicgen.tasks.phases import Phase, Task, hold
 
 
 def drag_distance(geometry, p: DragToEdgeParams) -> float:
@@ -44,5 +44,5 @@ def build(setup, p: DragToEdgeParams, rt_params: dict, rng: np.random.Generator,
     gates = contact_task_gates(p, tags, "drag", p.calibration.enabled, bool(setup.cfg.null_space.position_frame))
     gates += (Gate("overhang_m", {"drag"}, overhang_m, p.overhang, bound="min", unit="m",
                    doc="true far edge of the object past the true table edge after the drag"),)
-    return Task("drag_to_edge", tuple(phases), gates, reactions, always=(fault_latched(abort("controller_fault")),),
+    return Task("drag_to_edge", tuple(phases), gates, reactions, always=(fault_new(hold("controller_fault")),),
                 vars={"attitude": g.attitude(), "surface": "object"}), q0

@@ -42,3 +42,13 @@ def after(seconds: float, outcome: Outcome, name: str = "after") -> Guard:
 def fault_latched(outcome: Outcome, name: str = "controller_fault") -> Guard:
     """The runtime latched a fault (it brakes until clear_faults)."""
     return Guard(name, lambda ctx: lambda t, m, c: c.d.latched != 0, outcome)
+
+
+def fault_new(outcome: Outcome, name: str = "controller_fault") -> Guard:
+    """The runtime latched a fault that was not latched when the phase began: a reaction phase entered
+    with a fault latched runs on while the runtime's own reaction (hold, retract, brake) acts."""
+
+    def make(ctx):
+        before = int(ctx.d.latched)
+        return lambda t, m, c: (c.d.latched & ~before) != 0
+    return Guard(name, make, outcome)

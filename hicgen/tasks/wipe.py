@@ -13,9 +13,9 @@ import numpy as np
 from hicgen.tasks import contact
 from hicgen.tasks.blocks import FORCE_Z, Circle, Hic, Line, PathMove, Press
 from hicgen.tasks.gates import contact_task_gates
-from hicgen.tasks.guards import fault_latched
+from hicgen.tasks.guards import fault_new
 from hicgen.tasks.params import WipeParams
-from hicgen.tasks.phases import Phase, Task, abort
+from hicgen.tasks.phases import Phase, Task, hold
 
 
 def path_phases(p: WipeParams, geometry) -> list[Phase]:
@@ -45,5 +45,5 @@ def build(setup, p: WipeParams, rt_params: dict, rng: np.random.Generator, dt: f
     reactions = contact.reactions(p)
     tags = frozenset().union(*(ph.tags for ph in phases), *(ph.tags for r in reactions.values() for ph in r))
     gates = contact_task_gates(p, tags, "wipe", p.calibration.enabled, bool(setup.cfg.null_space.position_frame))
-    return Task("wipe", tuple(phases), gates, reactions, always=(fault_latched(abort("controller_fault")),),
+    return Task("wipe", tuple(phases), gates, reactions, always=(fault_new(hold("controller_fault")),),
                 vars={"attitude": g.attitude(), "surface": "object"}), q0
