@@ -81,7 +81,7 @@ def run_one(setup, spec: RunSpec, progress: Callable | None = None) -> RunOutcom
         gate = {"value": 0.0, "limit": 1.0, "bound": "min", "unit": "1", "window": [], "samples": 0, "pass": False,
                 "note": err.strip().splitlines()[-1]}
         return RunOutcome(spec, None, None, None, {"task_planned": gate}, dict(status="error", error=err), plant)
-    if not spec.params.calibration.enabled:  # the payload the calibration would find: the twin's truth
+    if not spec.params.calibration.enabled and "theta_ft" not in spec.controller:  # the twin's true payload
         plant.reset(q0)
         s = plant.static_truth()
         rt.set_params(theta_ft=np.r_[s["payload_mass"], s["payload_mass"] * s["payload_com"], s["sensor_bias"]])
