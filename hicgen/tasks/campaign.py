@@ -195,7 +195,7 @@ def plot_worst(runs: list[dict], out: Path, workers: int, n: int) -> list[dict]:
 
 
 def run_campaign(cfg, ctrl, out, kinds=faults.KINDS, runs_per_kind: int = 20, mixed: int = 60, seed: int = 0,
-                 workers: int | None = None, params=None, plots: int = 4) -> dict:
+                 workers: int | None = None, params=None, plots: int = 4, controller: dict | None = None) -> dict:
     """Every run, the worst runs' plots, summary.json; returns the summary."""
     global _SETUP, _BASE
     out = Path(out)
@@ -206,7 +206,7 @@ def run_campaign(cfg, ctrl, out, kinds=faults.KINDS, runs_per_kind: int = 20, mi
     params = dataclasses.replace(params, calibration=dataclasses.replace(params.calibration, enabled=False))
     scene = scene_of_geometry(cfg.task.geometry)
     _SETUP = Setup.build(cfg, ctrl)
-    controller = {"theta_ft": nominal_theta(cfg, scene)}
+    controller = {"theta_ft": nominal_theta(cfg, scene), **(controller or {})}
     _BASE = Base(params, PlantParams(scene=scene), controller, faults.Timing(0.0, {}, len(cfg.q_home)))
     nominal = run_job(Job("nominal", "nominal", (), seed * 100_000 + 99_999))  # its duration: the drift's "run"
     timing = faults.Timing(nominal["sim_time_s"], _phase_spans(params), len(cfg.q_home))
@@ -273,6 +273,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--plots", type=int, default=4, help="worst runs re-run and plotted")
+    ap.add_argument("--set", action="append", default=[], metavar="PARAM=V[,V...]",
+                    help="a runtime parameter for every run (e.g. F_contact_max=25): what-if campaigns")
     a = ap.parse_args(argv)
     from hicgen.config import ConfigError, load_robot_config
     from hicgen.controller import load_controller
@@ -282,6 +284,12 @@ def main(argv=None) -> int:
         gen = Path(a.generated) if a.generated else Path(__file__).resolve().parents[2] / "generated" / cfg.name
         ctrl = load_controller(gen, config=cfg.path)
         kinds = tuple(k for k in a.kinds.split(",") if k)
+        overrides = {}
+        for item in a.set:
+            name, _, values = item.partition("=")
+            if not values:
+                raise ValueError(f"--set {item!r}: expected PARAM=V[,V...]")
+            overrides[name.strip()] = [float(x) for x in values.split(",")]
         for k in kinds:
             if k not in faults.KINDS:
                 raise ConfigError(f"--kinds: unknown perturbation kind {k!r}; known: {', '.join(faults.KINDS)}")
@@ -290,7 +298,7 @@ def main(argv=None) -> int:
         return 2
     s = run_campaign(cfg, ctrl, a.out, kinds if a.mode != "mixed" else (),
                      a.runs_per_kind if a.mode != "mixed" else 0, a.mixed if a.mode != "single" else 0,
-                     a.seed, a.workers, plots=a.plots)
+                     a.seed, a.workers, plots=a.plots, controller=overrides)
     print_summary(s, Path(a.out))
     return 0 if s["criteria"]["passed"] else 1
 
