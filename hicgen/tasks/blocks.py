@@ -36,8 +36,10 @@ def from_ref(ctx) -> np.ndarray:
 
 
 def measured_x(ctx) -> np.ndarray:
-    """x of E at the measured q by the controller's own forward kinematics (once per phase start)."""
-    return np.asarray(ctx.rt.ctrl.law.forward_kinematics(q=ctx.m.q)["x"], float)
+    """x of E by the controller's own forward kinematics (once per phase start) at the q its last step
+    used (the sample it accepted, or its prediction for a rejected one: a glitched sample at a phase
+    start must not move the anchor)."""
+    return np.asarray(ctx.rt.ctrl.law.forward_kinematics(q=ctx.d.q.copy())["x"], float)
 
 
 def from_measured(ctx) -> np.ndarray:
