@@ -130,7 +130,10 @@ def surface_force(v: RunView) -> np.ndarray:
 
 
 def force_errors(v: RunView, m) -> np.ndarray:
-    return np.abs(surface_force(v)[m] - np.abs(v.log.F_des[m, 2])) / v.params.F_des
+    """|true normal force - the set force| / F_des over the window. A steady window's set force is the
+    task's F_des (phases.TAGS); the reference sent to the runtime also carries the integral trim
+    (hicgen.tasks.force_trim), so it is not the set force."""
+    return np.abs(surface_force(v)[m] - v.params.F_des) / v.params.F_des
 
 
 def force_error_median_pct(v: RunView, m) -> float:

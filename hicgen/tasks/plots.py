@@ -82,12 +82,12 @@ def force_plot(d, meta, path: Path) -> str:
     for a in (ax, az):
         m = t >= t0
         a.plot(t[m], -d.ws_F[m, 2], color=MEAS, lw=0.6, alpha=0.55, label=meas_label, zorder=2)
-        a.plot(t[m], -d.F_des[m, 2], "--", color=REF, lw=1.1, label="reference −F_z,des", zorder=3)
+        a.plot(t[m], -d.F_des[m, 2], "--", color=REF, lw=1.1, label="reference −F_z,des (set force + trim)", zorder=3)
         a.plot(t[m], F_true[m], color=TRUE, lw=1.4, label="true contact normal force (MuJoCo)", zorder=4)
         a.axhline(damage, color=LIMIT, ls=":", lw=1.2, label=f"damage limit {g['damage_factor']:g}·{N_max:g} N", zorder=1)
         steady = _mask(d, meta, ["steady"])
         if steady.any():
-            ref = np.where(steady, np.abs(d.F_des[:, 2]), np.nan)
+            ref = np.where(steady, p["F_des"], np.nan)  # the set force (the reference carries the trim)
             band = g["force_error_max_pct"] / 100 * p["F_des"]
             a.fill_between(t, ref - band, ref + band, color=BAND, alpha=0.18, lw=0,
                            label=f"force gate ±{g['force_error_max_pct']:g} % (steady phases)", zorder=1)
