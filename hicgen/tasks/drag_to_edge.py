@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from hicgen.tasks import contact
+from hicgen.tasks.hardening import harden
 from hicgen.tasks.blocks import FORCE_Z, AxisMove, Hic, Press
 from hicgen.tasks.gates import Gate, contact_task_gates, overhang_m
 from hicgen.tasks.guards import fault_new
@@ -38,7 +39,7 @@ def build(setup, p: DragToEdgeParams, rt_params: dict, rng: np.random.Generator,
     phases += [Phase("drag", Hic(AxisMove(0, distance, p.drag_time), Press(p.F_des), FORCE_Z),
                      p.drag_time + p.drag_settle, {"contact", "drag", "steady"}, guards=(contact.lost(p),),
                      on_enter=(note,))]
-    phases += contact.leave_phases(p, rt_params)
+    phases = harden(phases + contact.leave_phases(p, rt_params), p)
     reactions = contact.reactions(p)
     tags = frozenset().union(*(ph.tags for ph in phases), *(ph.tags for r in reactions.values() for ph in r))
     gates = contact_task_gates(p, tags, "drag", p.calibration.enabled, bool(setup.cfg.null_space.position_frame))

@@ -51,7 +51,7 @@ class ContactTaskParams:
     approach_time: float = 3.0       # s
     approach_settle: float = 0.5     # s, joint-space hold after the approach trajectory
     hic_settle: float = 0.3          # s, HIC position hold after switching from the approach law
-    retare_time: float = 0.2         # s, averaging window of the F/T re-tare in the air
+    retare_time: float = 1.5         # s, window of the F/T re-tare in the air (long enough to see a drift's slope)
     retare_torque: bool = False      # also re-tare the torque bias (a light wrist turns its noise into attitude error)
     descend_time: float = 1.0        # s, quintic descent to the pre-touch height
     touch_clearance: float = 0.015   # m, pre-touch height above the expected surface (> its uncertainty)
@@ -61,6 +61,10 @@ class ContactTaskParams:
     press_time: float = 1.0          # s, force ramp from the contact force to F_des (>= 1 / s_rate)
     press_settle: float = 0.5        # s, at F_des before the steady hold
     hold_time: float = 1.0           # s, steady press
+    drift_sigmas: float = 3.0        # a re-tare slope beyond this many standard errors is a drift, followed
+    force_trim_rate: float = 6.0     # 1/s, integral trim of the normal force (hicgen.tasks.force_trim)
+    force_trim_max: float = 0.8      # x F_des, largest trim
+    force_reflex_factor: float = 1.4     # x the largest set force: the runtime's F_contact_max from the touch on
     contact_lost_fraction: float = 0.3   # measured force under this fraction of F_des ...
     contact_lost_time: float = 0.02      # s, ... for this long: contact lost
     unload_time: float = 0.5         # s, force ramp F_des -> N_light

@@ -1,0 +1,117 @@
+"""The contact task's tolerance layer (issue 10, tasks/hardening.py): the re-tare finds an F/T drift and
+the contact follows it, the integral trim removes the force error of a hand heavier than the robot's
+load data, the force reflex is set from the damage limit before the touch, and a glitched q sample
+during the re-tare does not corrupt it. Each with the case that fails without the fix."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from hicgen import load_controller
+from hicgen.sim.perturb import FTBiasDrift, PayloadError, QGlitch
+from hicgen.sim.plant import PlantParams
+from hicgen.tasks.bias_drift import line_fit
+from hicgen.tasks.experiment import RunSpec, run_one
+from hicgen.tasks.params import CalibrationParams, DragToEdgeParams
+from hicgen.tasks.setup import Setup
+
+QUICK = DragToEdgeParams(approach_time=2.0, descend_time=0.6, press_time=0.6, hold_time=0.4, drag_time=2.5,
+                         calibration=CalibrationParams(enabled=False))
+FORCE_GATES = ("force_error_median_pct", "force_error_max_pct")
+
+
+@pytest.fixture(scope="module")
+def setup(cfg):
+    return Setup.build(cfg, load_controller(ROOT / "generated/lwr4plus"))
+
+
+def failed(o):
+    return {k: g["value"] for k, g in o.gates.items() if not g["pass"]}
+
+
+def test_line_fit_finds_a_slope_and_keeps_pure_noise_flat():
+    rng = np.random.default_rng(0)
+    t = np.arange(1500) * 1e-3
+    w = np.c_[0.3 + 0.06 * t, np.full_like(t, -0.2)] + rng.normal(0.0, 0.05, (len(t), 2))
+    value, slope, se = line_fit(t, w, 3.0)
+    assert abs(slope[0] - 0.06) < 4 * se[0] and se[0] < 0.01
+    assert abs(value[0] - (0.3 + 0.06 * t[-1])) < 0.01 and slope[1] == 0.0 and abs(value[1] + 0.2) < 0.01
+    flat = [line_fit(t, rng.normal(0.0, 0.05, (len(t), 1)), 3.0)[1][0] for _ in range(200)]
+    assert np.count_nonzero(flat) <= 4  # 3 standard errors: 0.3 % expected
+
+
+def test_a_drifting_ft_bias_is_followed_through_the_contact(setup):
+    """1 N of force bias drift per 12 s along z_S: followed, the force gates pass; without following
+    (drift_sigmas so large that no slope counts) the true force is off by the drift since the re-tare."""
+    drift = PlantParams(perturbations=(FTBiasDrift(1.0 / 12.0),))
+    o = run_one(setup, RunSpec(params=QUICK, plant=drift))
+    assert not failed(o), failed(o)
+    rate = o.result.results["retare"]["drift_rate"]
+    assert rate[2] == pytest.approx(1.0 / 12.0, rel=0.15) and rate[0] == rate[1] == 0.0
+    blind = run_one(setup, RunSpec(params=dataclasses.replace(QUICK, drift_sigmas=1e9), plant=drift))
+    assert not blind.gates["force_error_max_pct"]["pass"], failed(blind)
+
+
+@pytest.mark.parametrize("fraction", [0.1, -0.1])
+def test_the_force_trim_removes_the_error_of_a_hand_unlike_the_load_data(setup, fraction):
+    """A hand 10 % heavier or lighter than the robot compensates: the proportional force loop amplifies
+    the 0.8 N residual weight ~4x; the integral trim brings the true force back to F_des."""
+    plant = PlantParams(perturbations=(PayloadError(fraction),))
+    o = run_one(setup, RunSpec(params=QUICK, plant=plant))
+    assert not failed(o), failed(o)
+    untrimmed = run_one(setup, RunSpec(params=dataclasses.replace(QUICK, force_trim_rate=0.0), plant=plant))
+    assert all(not untrimmed.gates[g]["pass"] for g in FORCE_GATES), failed(untrimmed)
+    median = untrimmed.gates["force_error_median_pct"]["value"]
+    if median is None:  # +10 %: the force ran into the reflex (F_contact_max) before the steady press
+        latched = np.bitwise_or.reduce(untrimmed.result.log.arrays().latched)
+        assert "CONTACT_FORCE_LIMIT" in setup.ctrl.decode_status(int(latched))
+    else:
+        assert median > 30.0
+
+
+def test_the_force_reflex_is_set_from_the_damage_limit_before_the_touch(setup):
+    task, _ = hardening_task(setup, QUICK)
+    descend = next(p for p in task.phases if p.name == "descend")
+    calls = []
+
+    class Rt:
+        def set_params(self, **kw):
+            calls.append(kw)
+            return 0
+
+    class Ctx:
+        rt = Rt()
+
+    descend.on_enter[0](Ctx())
+    assert calls == [{"F_contact_max": [QUICK.force_reflex_factor * QUICK.F_des]}]
+    assert QUICK.force_reflex_factor * QUICK.F_des < QUICK.gates.damage_factor * QUICK.F_des
+
+
+def hardening_task(setup, p):
+    from hicgen.tasks import drag_to_edge
+
+    rt = setup.ctrl.runtime(setup.params)
+    return drag_to_edge.build(setup, p, rt.params, np.random.default_rng(0), 1e-3)
+
+
+def test_a_glitched_q_during_the_re_tare_is_not_averaged_in(setup):
+    """One q sample off by 2e184 rad in the air hold: the runtime rejects it, and so does the re-tare
+    (it used to average the raw q into s_g(q): a wrong bias, a false touch, contact lost)."""
+    probe = run_one(setup, RunSpec(params=QUICK))
+    retare = next(r for r in probe.result.records if r.name == "retare")
+    glitch = QGlitch(retare.t_start + 0.1, 2, -2.458e184)
+    o = run_one(setup, RunSpec(params=QUICK, plant=PlantParams(perturbations=(glitch,))))
+    assert o.result.status == "completed" and not failed(o), (o.result.failure, failed(o))
+    assert o.result.results["retare"]["samples"] < probe.result.results["retare"]["samples"]
+
+
+def test_every_phase_after_the_re_tare_follows_the_drift_and_force_phases_are_trimmed(setup):
+    task, _ = hardening_task(setup, QUICK)
+    names = [p.name for p in task.phases]
+    after = task.phases[names.index("retare") + 1:]
+    assert all(len(p.on_tick) >= 1 for p in after)
+    trimmed = [p.name for p in after if type(p.reference.force).__name__ == "Trimmed"]
+    assert trimmed == ["press ramp", "press", "drag", "unload"]
+    assert names[names.index("retare") + 1] == "descend"  # where the reflex is armed
