@@ -115,3 +115,31 @@ def test_every_phase_after_the_re_tare_follows_the_drift_and_force_phases_are_tr
     trimmed = [p.name for p in after if type(p.reference.force).__name__ == "Trimmed"]
     assert trimmed == ["press ramp", "press", "drag", "unload"]
     assert names[names.index("retare") + 1] == "descend"  # where the reflex is armed
+
+
+def test_the_touch_guard_ignores_one_noisy_sample_and_fires_on_a_sustained_force():
+    """The guarded touch's force threshold on the mean of touch_samples samples: one 4-sigma sample of a
+    5x-noisy sensor (1.2 N) is no contact; a real contact (1.5 N held) fires within touch_samples."""
+    from hicgen.tasks.guards import force_above
+    from hicgen.tasks.phases import NEXT
+
+    class Ctx:
+        def __init__(self):
+            self.N = 0.0
+
+        def normal_force(self):
+            return self.N
+
+    def fires(samples, forces):
+        ctx = Ctx()
+        pred = force_above(1.0, NEXT, samples=samples).make(ctx)
+        for k, n in enumerate(forces):
+            ctx.N = n
+            if pred(k * 1e-3, None, ctx):
+                return k
+        return None
+
+    spike = [0.0] * 10 + [1.2] + [0.1] * 10
+    assert fires(1, spike) == 10 and fires(QUICK.touch_samples, spike) is None
+    step = [0.0] * 10 + [1.5] * 10
+    assert fires(QUICK.touch_samples, step) <= 10 + QUICK.touch_samples

@@ -132,7 +132,7 @@ def touch_phases(p: ContactTaskParams, z_surface: float) -> list[Phase]:
     to force control from the measured force (press ramp: the z reference moves to where the position
     law holds that force, so both laws agree at the switch while the runtime ramps s)."""
     z_pre = z_surface + p.touch_clearance
-    contact = guards.force_above(p.touch_force, goto("press ramp"), name="early_contact")
+    contact = guards.force_above(p.touch_force, goto("press ramp"), name="early_contact", samples=p.touch_samples)
 
     def note_contact(ctx):
         ctx.vars["N_contact"] = ctx.normal_force()
@@ -144,7 +144,8 @@ def touch_phases(p: ContactTaskParams, z_surface: float) -> list[Phase]:
         Phase("descend", Hic(AxisMove(2, lambda ctx: z_pre - from_ref(ctx)[2], p.descend_time)), p.descend_time,
               {"free", "descend"}, guards=(contact,), on_exit=(note_contact,)),
         Phase("touch", Hic(SpeedMove(2, -travel, p.touch_speed)), travel / p.touch_speed, {"touch"},
-              guards=(guards.force_above(p.touch_force, NEXT, name="touch_force"),), on_timeout=retreat("no_contact"),
+              guards=(guards.force_above(p.touch_force, NEXT, name="touch_force", samples=p.touch_samples),),
+              on_timeout=retreat("no_contact"),
               on_exit=(note_contact,)),
         Phase("press ramp", Hic(Hold(from_ref_pressing), PressRamp(lambda ctx: ctx.vars["N_contact"], p.F_des,
                                                                    p.press_time), FORCE_Z),

@@ -3,13 +3,27 @@ Measurement), never over simulator truth; each has a name and the outcome it lea
 
 from __future__ import annotations
 
+import collections
+
 from hicgen.tasks.blocks import value
 from hicgen.tasks.phases import Guard, Outcome
 
 
-def force_above(threshold: float, outcome: Outcome, name: str = "force_above") -> Guard:
-    """Measured (compensated) normal force along -z_ws above `threshold` (N)."""
-    return Guard(name, lambda ctx: lambda t, m, c: c.normal_force() > threshold, outcome)
+def force_above(threshold: float, outcome: Outcome, name: str = "force_above", samples: int = 1) -> Guard:
+    """Measured (compensated) normal force along -z_ws above `threshold` (N), as the mean of the last
+    `samples` samples (a single noisy sample does not fire: at 5x the Mini45's noise, 0.25 N, a 4-sigma
+    sample crosses 1 N every few seconds; the mean of 4 halves the noise for 1.5 samples of delay)."""
+    if samples == 1:
+        return Guard(name, lambda ctx: lambda t, m, c: c.normal_force() > threshold, outcome)
+
+    def make(ctx):
+        last = collections.deque(maxlen=samples)
+
+        def above(t, m, c):
+            last.append(c.normal_force())
+            return len(last) == samples and sum(last) > threshold * samples
+        return above
+    return Guard(name, make, outcome)
 
 
 def contact_lost(N_ref, fraction: float, duration: float, outcome: Outcome, name: str = "contact_lost") -> Guard:

@@ -57,7 +57,8 @@ class ContactTaskParams:
     touch_clearance: float = 0.015   # m, pre-touch height above the expected surface (> its uncertainty)
     touch_speed: float = 0.01        # m/s, guarded descent speed
     touch_overtravel: float = 0.02   # m, the guarded descent's target below the expected surface
-    touch_force: float = 1.0         # N, measured normal force that ends the guarded descent
+    touch_force: float = 1.0         # N, measured normal force that ends the guarded descent ...
+    touch_samples: int = 4           # ... as the mean of this many samples (F/T noise)
     press_time: float = 1.0          # s, force ramp from the contact force to F_des (>= 1 / s_rate)
     press_settle: float = 0.5        # s, at F_des before the steady hold
     hold_time: float = 1.0           # s, steady press
