@@ -83,6 +83,17 @@ examples: | $(VENV_STAMP)
 	$(MAKE) --no-print-directory -C examples/cpp
 # --- end clib ------------------------------------------------------------------------------------------
 
+# --- campaign: randomized fault runs of the contact task (issue 10; hicgen/tasks/campaign.py) -------------
+# `make campaign`: 11 perturbation kinds x 20 single runs + 60 mixed, in parallel on the cores; writes
+# out/campaign/summary.json and the worst runs' force plots; exits 1 if a run is UNSAFE or a kind with
+# >= 20 runs succeeds in < 95 %. CAMPAIGN_FLAGS: --runs-per-kind N --mixed M --mode single|mixed|both
+# --kinds a,b --seed S --workers W --plots K --set PARAM=V (e.g. --set F_contact_max=25)
+.PHONY: campaign
+CAMPAIGN_FLAGS ?=
+campaign: $(VENV_STAMP)
+	$(PY) -m hicgen.tasks.campaign --config $(CONFIG) --out out/campaign $(CAMPAIGN_FLAGS)
+# --- end campaign -------------------------------------------------------------------------------------------
+
 BENCH_FLAGS ?=
 
 bench: $(EXPORTER) | $(VENV_STAMP)

@@ -95,6 +95,7 @@ def run_job(job: Job, out: Path | None = None) -> dict:
                seed=job.seed, outcome=c.outcome, cause=c.cause, unsafe=c.unsafe, failed_gates=c.failed_gates,
                latched=c.latched, peak_force_ratio=c.peak_force_ratio, status=m.get("status"),
                failure=m.get("failure"), ended_by={r.name: r.ended_by for r in o.result.records} if o.result else {},
+               phases={r.name: [r.t_start, r.t_end] for r in o.result.records} if o.result else {},
                armed_at={h.inner.__class__.__name__: h.armed_at for h in armed},
                gates={k: dict(value=g["value"], limit=g["limit"], bound=g["bound"], **{"pass": g["pass"]})
                       for k, g in o.gates.items()},
@@ -257,7 +258,9 @@ def print_summary(s: dict, out: Path, file=sys.stdout) -> None:
       + ", ".join(w["plot"] for w in s["worst_plots"]))
     p(f"criteria: {c['runs']} runs, {c['unsafe']} UNSAFE, lowest single-kind success "
       + ("—" if c["single_success_rate_min"] is None else f"{100 * c['single_success_rate_min']:.0f}%")
-      + (f", below {100 * SUCCESS_MIN:.0f}%: {c['kinds_below_95pct']}" if c["kinds_below_95pct"] else "")
+      + f" (>= {100 * SUCCESS_MIN:.0f}% required of kinds with >= {RUNS_FOR_CRITERION} runs)"
+      + (f", below: {', '.join(f'{k} {100 * v:.0f}%' for k, v in c['kinds_below_95pct'].items())}"
+         if c["kinds_below_95pct"] else "")
       + f" -> {'PASS' if c['passed'] else 'FAIL'}; see {os.fspath(Path(out) / 'summary.json')}")
 
 
