@@ -78,7 +78,7 @@ REPLACE = [
     ('name = "lwr4plus"', 'name = "int"', "robot.name"),
     ("[null_space]", "[nullspace]", "unknown field(s) in the top level: nullspace"),
     ("F_des = 5.0", "F_des = 5.0\nF_dess = 4.0", "unknown field(s) in [task.contact]: F_dess"),
-    ("touch_speed = 0.01", 'touch_speed = "slow"', "task.contact.touch_speed"),
+    ("touch_speed = 0.006", 'touch_speed = "slow"', "task.contact.touch_speed"),
     ("[task.drag]", "[task.dragg]", "unknown field(s) in [task]: dragg"),
     ("object_size = [0.15, 0.10, 0.003]", "object_size = [0.15, 0.10]", "task.geometry.object_size"),
     ("overhang = 0.05", "overhang = 0.05\npath = \"line\"", "unknown field(s) in [task.drag]: path"),

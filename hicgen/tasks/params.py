@@ -55,7 +55,7 @@ class ContactTaskParams:
     retare_torque: bool = False      # also re-tare the torque bias (a light wrist turns its noise into attitude error)
     descend_time: float = 1.0        # s, quintic descent to the pre-touch height
     touch_clearance: float = 0.015   # m, pre-touch height above the expected surface (> its uncertainty)
-    touch_speed: float = 0.01        # m/s, guarded descent speed
+    touch_speed: float = 0.006       # m/s, guarded descent speed (stiff contact: the impact grows as v sqrt(k m))
     touch_overtravel: float = 0.02   # m, the guarded descent's target below the expected surface
     touch_force: float = 1.0         # N, measured normal force that ends the guarded descent ...
     touch_samples: int = 4           # ... as the mean of this many samples (F/T noise)
@@ -65,7 +65,7 @@ class ContactTaskParams:
     drift_sigmas: float = 3.0        # a re-tare slope beyond this many standard errors is a drift, followed
     force_trim_rate: float = 6.0     # 1/s, integral trim of the normal force (hicgen.tasks.force_trim)
     force_trim_max: float = 0.8      # x F_des, largest trim
-    force_reflex_factor: float = 1.4     # x the largest set force: the runtime's F_contact_max from the touch on
+    force_reflex_factor: float = 1.25    # x the largest set force: the runtime's F_contact_max from the touch on
     contact_lost_fraction: float = 0.3   # measured force under this fraction of F_des ...
     contact_lost_time: float = 0.02      # s, ... for this long: contact lost
     unload_time: float = 0.5         # s, force ramp F_des -> N_light
