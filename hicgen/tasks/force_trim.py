@@ -1,18 +1,19 @@
-"""Integral trim of the normal-force reference (issue 10, "a contact task that tolerates the real world").
+"""Trim of the normal-force reference from a disturbance estimate (issue 10, "a contact task that
+tolerates the real world").
 
 The HIC law's direct force control is proportional (docs/law.md, outer loop): along the surface normal
-z (up), a_z = -B_f z' + K_f (N - N_cmd) with N the measured pressing force, and in contact (z'' ~ 0)
-a force d on the arm the model does not know (a hand heavier than the robot's load data, joint
-friction) is balanced at N = N_cmd + d / (Lambda_z K_f): with K_f = 0.07 and Lambda_z ~ 3.5 kg it is
-amplified ~4x (a 10 % heavier hand, 0.8 N, gives +3.2 N). The task estimates what the command lacks
-and integrates it into the reference: N_cmd = N_ref + I,
+z (up), a_force = -B_f z' + K_f (N - N_cmd) with N the measured pressing force. A force d on the arm
+the model does not know (a hand heavier than the robot's load data, joint friction) adds d_acc to the
+commanded acceleration, z'' = a_cmd + d_acc, and in contact (z'' ~ 0) the force settles at
+N = N_cmd + d_acc / K_f: with K_f = 0.07 a 10 % heavier hand (0.8 N, d_acc ~ 0.23 m/s^2) gives +3.2 N.
+In contact d_acc = -a_cmd (whatever the selection s: the runtime's blended command), so the task
+low-passes the estimate d_acc / K_f = -a_cmd,z / K_f into the reference: N_cmd = N_ref + I,
 
-    dI/dt = k_i ((N_ref - N) + (B_f / K_f) z'),
+    dI/dt = k_i s_z (-a_cmd,z / K_f - I),
 
-the error of the set force corrected by the loop's own velocity term, so a force ramp's lag on a soft
-surface (N_ref - N = (B_f / K_f k_e) N') is not integrated as a disturbance (a disturbance observer
-of the z row; z' and N as the controller measures them). Integrated only while the runtime's ramped
-selection s_z is 1 and the contact is there (N >= lost); |I| <= limit."""
+which at s = 1 is the integral of (N_ref - N) + (B_f / K_f) z' (a force ramp's lag on a soft surface,
+(B_f / K_f k_e) N', is not taken for a disturbance). a_cmd and N as the controller reports them;
+only while the contact is there (N >= lost); |I| <= limit; no trim without a force gain (K_f = 0)."""
 
 from __future__ import annotations
 
@@ -42,17 +43,20 @@ class Trimmed:
 
 
 def integrator(k_i: float, limit: float, lost: float):
-    """on_tick hook: dI/dt = k_i ((N_ref - N) + (B_f / K_f) z') while s_z >= 1 and N >= lost (N);
-    |I| <= limit (N). No trim without a force gain (K_f = 0)."""
+    """on_tick hook: dI/dt = k_i s_z (-a_cmd,z / K_f - I) while N >= lost (N); |I| <= limit (N). The
+    rate is weighted by the runtime's ramped selection s_z: right after the touch (s_z ~ 0) the hand
+    still decelerates (z'' != 0, no disturbance); K_f read once per run (params is a copy)."""
 
     def tick(t, m, ctx):
         v, d = ctx.vars, ctx.d
-        n = ctx.normal_force()
-        if d.s[2] >= 1.0 - 1e-9 and n >= lost and "N_ref" in v:
-            K_f, B_f = float(ctx.rt.params["K_f"][2]), float(ctx.rt.params["B_f"][2])
+        s_z = float(d.s[2])
+        if s_z > 0.0 and ctx.normal_force() >= lost and "N_ref" in v:
+            K_f = v.get("K_f_z")
+            if K_f is None:
+                K_f = v["K_f_z"] = float(ctx.rt.params["K_f"][2])
             if K_f > 0.0:
-                e = v["N_ref"] - n + B_f / K_f * float(d.xd[2])
-                v[KEY] = min(limit, max(-limit, v[KEY] + k_i * ctx.dt * e))
+                target = -float(d.a_cmd[2]) / K_f
+                v[KEY] = min(limit, max(-limit, v[KEY] + k_i * s_z * ctx.dt * (target - v[KEY])))
     return tick
 
 
