@@ -81,12 +81,24 @@ def test_the_force_reflex_is_set_from_the_damage_limit_before_the_touch(setup):
             calls.append(kw)
             return 0
 
-    class Ctx:
-        rt = Rt()
+    class D:
+        ws_F = np.array([0.0, 0.0, -5.0])
 
-    descend.on_enter[0](Ctx())
-    assert calls == [{"F_contact_max": [QUICK.force_reflex_factor * QUICK.F_des]}]
-    assert QUICK.force_reflex_factor * QUICK.F_des < QUICK.gates.damage_factor * QUICK.F_des
+    class Ctx:
+        rt, d, vars = Rt(), D(), {}
+
+    ctx = Ctx()
+    descend.on_enter[0](ctx)
+    n_lim = QUICK.force_reflex_factor * QUICK.F_des
+    assert calls == [{"F_contact_max": [n_lim]}] and n_lim < QUICK.gates.damage_factor * QUICK.F_des
+    drag = next(p for p in task.phases if p.name == "drag")
+    follow = next(h for h in drag.on_tick if h.__qualname__.startswith("reflex_follow"))
+    ctx.d.ws_F = np.array([3.0, -1.0, -5.0])  # the drag's friction: the threshold on the norm moves with it
+    follow(0.0, None, ctx)
+    assert calls[-1]["F_contact_max"][0] == pytest.approx(np.hypot(n_lim, np.hypot(3.0, 1.0)))
+    ctx.d.ws_F = np.array([3.02, -1.0, -5.0])  # within 0.1 N: not set again (set_params costs ~60 us)
+    follow(0.0, None, ctx)
+    assert len(calls) == 2
 
 
 def hardening_task(setup, p):

@@ -14,6 +14,7 @@ from hicgen.tasks import contact
 from hicgen.tasks.blocks import FORCE_Z, Circle, Hic, Line, PathMove, Press
 from hicgen.tasks.gates import contact_task_gates
 from hicgen.tasks.guards import fault_new
+from hicgen.tasks.hardening import harden
 from hicgen.tasks.params import WipeParams
 from hicgen.tasks.phases import Phase, Task, hold
 
@@ -41,7 +42,7 @@ def build(setup, p: WipeParams, rt_params: dict, rng: np.random.Generator, dt: f
     q_from = phases[-1].reference.q_target if phases else q0  # where the approach starts
     phases += contact.approach_phases(setup, p, np.r_[g.object_xy_ws, z_s + p.hover], q0, rng, q_from)
     phases += [contact.retare_phase(p)] + contact.touch_phases(p, z_s) + contact.press_phases(p)
-    phases += path_phases(p, g) + contact.leave_phases(p, rt_params)
+    phases = harden(phases + path_phases(p, g) + contact.leave_phases(p, rt_params), p)
     reactions = contact.reactions(p)
     tags = frozenset().union(*(ph.tags for ph in phases), *(ph.tags for r in reactions.values() for ph in r))
     gates = contact_task_gates(p, tags, "wipe", p.calibration.enabled, bool(setup.cfg.null_space.position_frame))
