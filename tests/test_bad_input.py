@@ -59,8 +59,8 @@ REPLACE = [
     ("176.0, 176.0", "-176.0, 176.0", "robot.torque_limits"),
     ('urdf = "lwr4plus.urdf"', 'urdf = "missing.urdf"', "robot.urdf"),
     ("[frames.ws]", "[frames.table]", "frames.ws"),
-    ("velocity_cutoff_hz = 40.0", "velocity_cutoff_hz = 0.0", "controller.velocity_cutoff_hz"),
-    ("velocity_cutoff_hz = 40.0", "velocity_cutoff_hz = 400.0", "controller.velocity_cutoff_hz"),  # > 0.3 rate
+    ("velocity_cutoff_hz = 60.0", "velocity_cutoff_hz = 0.0", "controller.velocity_cutoff_hz"),
+    ("velocity_cutoff_hz = 60.0", "velocity_cutoff_hz = 400.0", "controller.velocity_cutoff_hz"),  # > 0.3 rate
     ("dt = 0.001", "dt = -0.001", "controller.dt"),
     ("dt = 0.001", "dt = 1e-310", "controller.dt"),
     ("s_rate = 2.0", "s_rate = 2.0\ngain = 1.0", "unknown field(s) in [controller]: gain"),

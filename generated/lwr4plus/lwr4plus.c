@@ -83,7 +83,7 @@ static double norm3(const double *v) { return sqrt(v[0] * v[0] + v[1] * v[1] + v
 void lwr4plus_default_params(lwr4plus_params *p) {
   memset(p, 0, sizeof *p);
   p->dt = 0.001;
-  p->velocity_cutoff_hz = 40.0;
+  p->velocity_cutoff_hz = 60.0;
   p->K[0] = 1200.0;
   p->K[1] = 1200.0;
   p->K[2] = 1200.0;
@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "581ec4bc8f041d0402ddc7988c76d6b1"; }
+const char *lwr4plus_build_id(void) { return "f53915d8fd00bfebcd3cb7be6a4e792c"; }
