@@ -1,4 +1,4 @@
-"""hicgen command line: export, generate, inspect, demo, scenarios.
+"""hicgen command line: export, generate, inspect, demo, scenarios, replay, view.
 
 Every error is one line naming the file, field, frame or parameter (exit code 2); a run whose gates
 fail exits with 1. Default paths are relative to the repository, not the current directory."""
@@ -75,8 +75,46 @@ def _demo(args) -> int:
     ctrl = _controller(args)
     out = Path(args.out) if args.out else ROOT / "out" / "demo"
     summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render)
+    if not args.no_render and args.seeds:
+        summary["video"] = _video(ctrl.robot.cfg, out / "log_seed0.npz", out / "task.mp4")
     print_summary(summary, out)
     return 0 if summary["passed"] else 1  # a failed gate fails `hicgen demo` / `make demo`
+
+
+def _video(cfg, log: Path, video: Path, **kw) -> dict:
+    """The run's video (hicgen.sim.replay); a missing GL backend or encoder is a note, not a failure."""
+    from hicgen.sim.replay import replay
+    from hicgen.tasks.geometry import scene_of_geometry
+
+    try:
+        r = replay(cfg, log, video, scene=scene_of_geometry(cfg.task.geometry), **{"fps": 15.0, "size": (360, 640), **kw})
+        print(f"video: {video} ({r['frames']} frames, rendered in {r['render_s']:.0f} s)")
+        return {"file": video.name, **r}
+    except Exception as exc:  # noqa: BLE001
+        print(f"no video: {exc}")
+        return {"note": f"no video: {exc}"}
+
+
+def _replay(args) -> int:
+    from hicgen.config import load_robot_config
+
+    r = _video(load_robot_config(args.config), Path(args.log), Path(args.video), fps=args.fps,
+               size=tuple(args.size))
+    return 0 if "file" in r else 1
+
+
+def _view(args) -> int:
+    from hicgen.robot import Robot
+    from hicgen.sim.render import view
+    from hicgen.tasks.geometry import scene_of_geometry
+
+    robot = Robot.load(args.config)
+    try:
+        view(robot.cfg, scene_of_geometry(robot.cfg.task.geometry), q=robot.q_home)
+    except RuntimeError as exc:
+        print(f"hicgen: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
 
 
 def _scenarios(args) -> int:
@@ -126,7 +164,23 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--no-render", action="store_true")
         p.set_defaults(func=func)
 
+    p = sub.add_parser("replay", help="render a run's log offscreen to a video with its force and phase")
+    p.add_argument("log", help="out/demo/log_seed0.npz")
+    p.add_argument("--config", required=True)
+    p.add_argument("--video", default=str(ROOT / "out/demo/task.mp4"), help=".mp4 (ffmpeg) or .gif")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--size", type=int, nargs=2, default=(540, 960), metavar=("HEIGHT", "WIDTH"))
+    p.set_defaults(func=_replay)
+
+    p = sub.add_parser("view", help="MuJoCo's interactive viewer on the twin (needs a display)")
+    p.add_argument("--config", required=True)
+    p.set_defaults(func=_view)
+
     args = parser.parse_args(argv)
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen pictures; before anything imports mujoco
     from hicgen.controller import ParameterError, ProvenanceError
     from hicgen.urdf_import import URDFImportError
 

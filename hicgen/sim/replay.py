@@ -38,7 +38,11 @@ def load_log(log_path: str | Path) -> dict:
         if need not in log:
             raise ValueError(f"{log_path}: no array {need!r} in the run log (has {sorted(log)})")
     n = len(log["t"])
-    if "phase" in log:
+    if "phase_name" in log:  # hicgen.tasks.runlog: names per tick
+        phase = np.asarray(log["phase_name"]).astype(str)
+    elif "phase" in log and log["phase"].dtype.kind in "iu" and "phase_names" in log:
+        phase = np.asarray(log["phase_names"]).astype(str)[np.asarray(log["phase"], int)]
+    elif "phase" in log:
         phase = log["phase"].astype(str)
     elif "phase_index" in log and "phase_names" in log:
         phase = np.asarray(log["phase_names"]).astype(str)[np.asarray(log["phase_index"], int)]
@@ -107,7 +111,7 @@ class _Encoder:
         self.gif = path.suffix.lower() == ".gif"
         self.frames: list = []
         if not self.gif:
-            ffmpeg = shutil.which("ffmpeg")
+            ffmpeg = shutil.which("ffmpeg") or _bundled_ffmpeg()
             if ffmpeg is None:
                 raise RuntimeError(f"{path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
                                    "or give a .gif path")
@@ -135,6 +139,16 @@ class _Encoder:
         err = self.proc.stderr.read().decode()
         if self.proc.wait() != 0:
             raise RuntimeError(f"{self.path}: ffmpeg failed: {err.strip()}")
+
+
+def _bundled_ffmpeg() -> str | None:
+    """The static ffmpeg of the imageio-ffmpeg wheel (a dependency), when the system has none."""
+    try:
+        import imageio_ffmpeg
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # noqa: BLE001  (not installed, or no binary for this platform)
+        return None
 
 
 def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene: twin.SceneParams | None = None,
