@@ -13,9 +13,10 @@ GEN        := generated/$(ROBOT)
 setup: $(VENV_STAMP)
 
 $(VENV_STAMP): pyproject.toml
+	@echo "[setup] Python venv and packages (casadi, pin, mujoco, example-robot-data, ...): 1-3 min on a fresh machine"
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[test]"
+	$(PY) -m pip install --progress-bar off -e ".[test]"
 	touch $@
 
 include hicgen/exporter/build.mk
