@@ -55,7 +55,7 @@ class IKSolver:
 
 def solve_ik(cfg, ws_p_E, ws_R_E, q_near, rng: np.random.Generator, **kwargs) -> np.ndarray:
     """One-off IK from a config (builds the model: use IKSolver in loops and tasks)."""
-    from hicgen.model import load_model
+    from hicgen.robot import Robot
 
-    return IKSolver(load_model(cfg), cfg.frames.end_effector, Workspace.from_config(cfg)).solve(
+    return IKSolver(Robot.of(cfg).model, cfg.frames.end_effector, Workspace.from_config(cfg)).solve(
         ws_p_E, ws_R_E, q_near, rng, **kwargs)

@@ -16,6 +16,7 @@ from hicgen import runtime_spec, urdf_import
 from hicgen.config import ConfigError, RobotConfig, check_bounds, load_robot_config
 
 G0 = 9.81  # m/s^2, the world's gravity along -z_world
+_BUILT: dict[int, tuple] = {}  # Robot.of: id(cfg) -> (cfg, Robot)
 
 
 def rpy_to_R(rpy) -> np.ndarray:
@@ -92,6 +93,14 @@ class Robot:
     @classmethod
     def load(cls, path: str | Path) -> "Robot":
         return cls(load_robot_config(path))
+
+    @classmethod
+    def of(cls, cfg: RobotConfig) -> "Robot":
+        """The Robot of a config object, built once per object (the scene and the IK take a config)."""
+        hit = _BUILT.get(id(cfg))
+        if hit is None or hit[0] is not cfg:
+            hit = _BUILT[id(cfg)] = (cfg, cls(cfg))
+        return hit[1]
 
     # ---------------------------------------------------------------------------- model
     @staticmethod

@@ -151,9 +151,9 @@ def ws_to_b(cfg: RobotConfig, ws_p) -> np.ndarray:
 
 def _robot_spec(cfg: RobotConfig) -> mujoco.MjSpec:
     """The URDF as an MjSpec: no body fusion, URDF inertials only, base at the world origin."""
-    from hicgen.model import robot_of
+    from hicgen.robot import Robot
 
-    spec = mujoco.MjSpec.from_string(robot_of(cfg).urdf_text)  # the imported text the law is derived from
+    spec = mujoco.MjSpec.from_string(Robot.of(cfg).urdf_text)  # the imported text the law is derived from
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = False  # the URDF loader's default would drop the link capsules
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
@@ -306,9 +306,9 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcom
                        (FT_TORQUE_SENSOR, mujoco.mjtSensor.mjSENS_TORQUE)):
         spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
 
-    from hicgen.model import robot_of
+    from hicgen.robot import Robot
 
-    robot = robot_of(cfg)
+    robot = Robot.of(cfg)
     if list(robot.joint_names) != joints:
         raise ValueError(f"{cfg.path}: MuJoCo's joints {joints} are not the model's {list(robot.joint_names)}")
     # the URDF's viscous damping, applied by the plant and compensated by the runtime (joint_viscous);

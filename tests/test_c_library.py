@@ -18,7 +18,7 @@ import pytest
 
 from conftest import ROOT, SHIPPED
 from hicgen.codegen import build
-from hicgen.model import load_model
+from hicgen.robot import Robot
 from hicgen.tasks.ft_calibration import PayloadCalibration, SensorGravity
 from hicgen.reference.ft_sensor import H_of_g
 
@@ -273,7 +273,7 @@ def _poses(cfg):
 
 
 def _py_calibration(cfg):
-    return PayloadCalibration(SensorGravity(load_model(cfg), cfg.frames.sensor))
+    return PayloadCalibration(SensorGravity(Robot.of(cfg).model, cfg.frames.sensor))
 
 
 def test_ftcal_equals_the_python_least_squares(lwr):

@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from hicgen.config import load_robot_config
-from hicgen.model import load_model
+from hicgen.robot import Robot
 from hicgen.sim import twin
 
 CONFIG = Path(__file__).resolve().parents[1] / "hicgen/robots/lwr4plus/robot.toml"
@@ -31,7 +31,7 @@ def cfg():
 
 @pytest.fixture(scope="module")
 def pin_model(cfg):
-    return load_model(cfg)
+    return Robot.of(cfg).model
 
 
 @pytest.fixture(scope="module")

@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 
 from hicgen.config import RobotConfig
-from hicgen.model import robot_of
+from hicgen.robot import Robot
 from hicgen.scene import (  # noqa: F401  (re-exported: the twin's public names)
     EDGE_CAMERA, FLOOR_GEOM, FOAM, FT_FORCE_SENSOR, FT_SITE, FT_TORQUE_SENSOR, HOME_KEY, LINK_BIT,
     LINK_COLLISION_PREFIX, OBJECT_BODY, OBJECT_FRICTION_NUMERIC, OBJECT_GEOM, PAD_CONTACT_GEOMS, PAD_GEOM,
@@ -288,7 +288,7 @@ def press_start_q(cfg: RobotConfig, scene: SceneParams, q0=None) -> np.ndarray:
     from hicgen.ik import solve_ik
 
     z = scene.table_height_offset + scene.object_size[2] + scene.foam_thickness + 1e-3
-    return solve_ik(cfg, (*scene.object_xy_ws, z), np.eye(3), np.array(robot_of(cfg).q_home if q0 is None else q0),
+    return solve_ik(cfg, (*scene.object_xy_ws, z), np.eye(3), np.array(Robot.of(cfg).q_home if q0 is None else q0),
                     np.random.default_rng(0))
 
 

@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from hicgen.config import RobotConfig
 from hicgen.controller import Controller
-from hicgen.model import load_model
+from hicgen.robot import Robot
 from hicgen.tasks.ft_calibration import SensorGravity
 from hicgen.tasks.geometry import TaskGeometry, Workspace
 from hicgen.ik import IKSolver
@@ -29,7 +29,7 @@ class Setup:
 
     @classmethod
     def build(cls, cfg: RobotConfig, ctrl: Controller, geometry: TaskGeometry | None = None) -> "Setup":
-        model, ws = load_model(cfg), Workspace.from_config(cfg)
+        model, ws = Robot.of(cfg).model, Workspace.from_config(cfg)
         try:
             params = ctrl.config_params()
         except FileNotFoundError:  # a generated folder without its config: the values recorded at generation
