@@ -1,4 +1,5 @@
-"""Every exported Pinocchio<casadi::SX> primitive equals numeric Pinocchio (pin's Python API)."""
+"""Every exported primitive equals numeric Pinocchio (pin's Python API): the Pinocchio<casadi::SX> ones
+(export.cpp) and the chain recursions' chain_<name> (hicgen/exporter/chain.py) that the law uses."""
 
 import casadi as ca
 import numpy as np
@@ -14,6 +15,12 @@ TOL = 1e-12
 
 def load(primitives_dir, name):
     return ca.Function.load(str(primitives_dir / f"{name}.casadi"))
+
+
+@pytest.fixture(scope="module", params=["", "chain_"], ids=["pinocchio", "chain"])
+def source(request):
+    """File prefix of the primitives' source: export.cpp's, or the chain recursions'."""
+    return request.param
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +40,9 @@ def variant(request, model, arm_model):
     return ("", model) if request.param == "whole" else ("_arm", arm_model)
 
 
-def test_mass_matrix_is_symmetric_crba(variant, primitives_dir, states):
+def test_mass_matrix_is_symmetric_crba(variant, source, primitives_dir, states):
     suffix, model = variant
-    M = load(primitives_dir, "M" + suffix)
+    M = load(primitives_dir, source + "M" + suffix)
     data = model.createData()
     for q, _ in states:
         ref = pin.crba(model, data, q)
@@ -57,9 +64,9 @@ def test_mass_matrix_inverse_is_inverse(variant, primitives_dir, states):
         assert rel_err(out @ pin.crba(model, data, q), np.eye(model.nv)) < 1e-11
 
 
-def test_coriolis_and_gravity_equal_rnea(variant, model, primitives_dir, states):
+def test_coriolis_and_gravity_equal_rnea(variant, source, model, primitives_dir, states):
     suffix, variant_model = variant
-    C_qdot, g = load(primitives_dir, "C_qdot" + suffix), load(primitives_dir, "g")
+    C_qdot, g = load(primitives_dir, source + "C_qdot" + suffix), load(primitives_dir, source + "g")
     data, vdata = model.createData(), variant_model.createData()
     for q, v in states:
         g_ref = pin.computeGeneralizedGravity(model, data, q)  # g is always the whole robot's
@@ -70,10 +77,10 @@ def test_coriolis_and_gravity_equal_rnea(variant, model, primitives_dir, states)
 
 
 @pytest.mark.parametrize("field", ["sensor", "end_effector", "null_space_position", "null_space_attitude"])
-def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_dir, states, field):
+def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, source, primitives_dir, states, field):
     frame = getattr(cfg.frames, field)
     fid = model.getFrameId(frame)
-    pose, J, Jdot_qdot = (load(primitives_dir, f"{k}_{frame}") for k in ("pose", "J", "Jdot_qdot"))
+    pose, J, Jdot_qdot = (load(primitives_dir, f"{source}{k}_{frame}") for k in ("pose", "J", "Jdot_qdot"))
     data = model.createData()
     for q, v in states:
         pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
@@ -88,10 +95,10 @@ def test_frame_pose_jacobian_and_drift_equal_pinocchio(cfg, model, primitives_di
 
 
 @pytest.mark.parametrize("field", ["sensor", "end_effector"])
-def test_drift_equals_finite_difference_of_jacobian(cfg, primitives_dir, model, field):
+def test_drift_equals_finite_difference_of_jacobian(cfg, source, primitives_dir, model, field):
     """Jdot qdot = d/dt (J(q(t)) qdot) at qddot = 0, central difference along q(t) = q + t qdot."""
     frame = getattr(cfg.frames, field)
-    J, Jdot_qdot = load(primitives_dir, f"J_{frame}"), load(primitives_dir, f"Jdot_qdot_{frame}")
+    J, Jdot_qdot = load(primitives_dir, f"{source}J_{frame}"), load(primitives_dir, f"{source}Jdot_qdot_{frame}")
     rng = np.random.default_rng(7)
     h = 1e-6
     for _ in range(20):

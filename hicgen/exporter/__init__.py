@@ -5,7 +5,11 @@ Type of impedances"): M_arm, Minv_arm and C_qdot_arm are also exported for the a
 frame S (`hicgen.model.arm_urdf`: the payload's inertias removed), so the HIC law does not count
 the hand's inertia twice, once in M and once in the measured wrench. M, Minv, C_qdot, g are the
 whole robot's (the approach law has no F/T feedback; g is what the robot compensates or the law
-adds). Frame kinematics are the same in both."""
+adds). Frame kinematics are the same in both.
+
+Every primitive but Minv is also written as chain_<name> from `hicgen.exporter.chain`: recursions
+written for the robot's serial chain, the same functions with fewer SX operations; the law is
+derived from those (`hicgen.symbolic.primitives`), the Pinocchio ones check them."""
 
 from __future__ import annotations
 
@@ -18,9 +22,11 @@ from pathlib import Path
 import casadi as ca
 
 from hicgen.config import ConfigError, RobotConfig
+from hicgen.exporter import chain
 from hicgen.model import arm_urdf, load_model
 
 ARM_PRIMITIVES = ("M", "Minv", "C_qdot")  # also exported for the arm up to S, as <name>_arm
+CHAIN_ARM_PRIMITIVES = ("M", "C_qdot")    # chain_<name>_arm
 
 SOURCE = Path(__file__).with_name("export.cpp")
 
@@ -30,7 +36,8 @@ def primitive_names(cfg: RobotConfig) -> list[str]:
     names = ["M", "Minv", "C_qdot", "g", *(f"{n}_arm" for n in ARM_PRIMITIVES)]
     for frame in cfg.frames.exported():
         names += [f"pose_{frame}", f"J_{frame}", f"Jdot_qdot_{frame}"]
-    return names
+    chain_names = [n for n in names if n not in ("Minv", "Minv_arm")]
+    return names + [chain.PREFIX + n for n in chain_names]
 
 
 def export_primitives(cfg: RobotConfig, outdir: Path, exporter: Path) -> list[Path]:
@@ -51,6 +58,7 @@ def export_primitives(cfg: RobotConfig, outdir: Path, exporter: Path) -> list[Pa
             f = ca.Function.load(str(tmp / "arm" / f"{name}.casadi"))
             renamed = ca.Function(f"{name}_arm", f.sx_in(), f.call(f.sx_in()), f.name_in(), f.name_out())
             renamed.save(str(tmp / f"{name}_arm.casadi"))
+        _export_chain(cfg.urdf, arm, tmp, cfg)
         shutil.rmtree(tmp / "arm")
         missing = [n for n in primitive_names(cfg) if not (tmp / f"{n}.casadi").is_file()]
         if missing:
@@ -62,6 +70,18 @@ def export_primitives(cfg: RobotConfig, outdir: Path, exporter: Path) -> list[Pa
         if tmp.exists():
             shutil.rmtree(tmp)
     return [outdir / f"{n}.casadi" for n in primitive_names(cfg)]
+
+
+def _export_chain(urdf: Path, arm: Path, outdir: Path, cfg: RobotConfig) -> None:
+    """chain_<name>.casadi of the whole robot and chain_<name>_arm.casadi of the arm up to S."""
+    try:
+        fs = chain.chain_functions(urdf, cfg.frames.exported())
+        fs += [f for f in chain.chain_functions(arm, (), suffix="_arm", with_frames=False)
+               if f.name()[len(chain.PREFIX):-len("_arm")] in CHAIN_ARM_PRIMITIVES]
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    for f in fs:
+        f.save(str(outdir / f"{f.name()}.casadi"))
 
 
 def _run(exporter: Path, urdf: Path, outdir: Path, cfg: RobotConfig) -> None:

@@ -11,70 +11,31 @@
 //   J_<F>.casadi        q      -> J (6 x nv), LOCAL_WORLD_ALIGNED, rows [v; w]
 //   Jdot_qdot_<F>.casadi q, v  -> Jdot v (6), classical acceleration of F with a = 0, LWA
 //
-// Placement constants within 1e-12 of 0 or +-1 are snapped before the cast to SX: an exact
-// change of at most 1e-12 that removes numerical noise (e.g. cos(pi) = -1 + 1e-16) from the graphs.
-// Exit codes: 0 ok, 2 bad input (message names the file or frame), 3 internal error.
+// Rounding artefacts of rotations are removed before the cast to SX: a rotation entry (of a joint
+// or frame placement, or a joint axis) within ROTATION_SNAP_ULPS units of 1.0 of 0 or +-1 (e.g.
+// cos(pi/2) = 6.1e-17 from rpy = 1.5707963267948966, the double nearest pi/2) is set to 0 or +-1.
+// Translations are kept exactly as the URDF states them (a real 7.6e-13 m offset stays).
+// Exit codes: 0 ok, 2 bad input (message names the file, frame or joint), 3 internal error.
+//
+// The algorithms live in export_inertia.cpp, export_bias.cpp and export_frames.cpp (one
+// translation unit each, compiled in parallel; see build.mk).
 
-#include <pinocchio/autodiff/casadi.hpp>
+#include "exporter.hpp"
 
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/kinematics.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/multibody.hpp>
 #include <pinocchio/parsers/urdf.hpp>
-
-#include <casadi/casadi.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <stdexcept>
-#include <string>
-#include <vector>
+#include <limits>
 
-namespace {
+namespace hicgen {
 
-using SX = casadi::SX;
-using ModelD = pinocchio::Model;
-using ModelSX = pinocchio::ModelTpl<SX>;
-using DataSX = pinocchio::DataTpl<SX>;
-using VectorSX = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
-using MatrixSX = Eigen::Matrix<SX, Eigen::Dynamic, Eigen::Dynamic>;
-
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-double snap(double x) {
-  const double tol = 1e-12;
-  if (std::fabs(x) < tol) return 0.0;
-  if (std::fabs(x - 1.0) < tol) return 1.0;
-  if (std::fabs(x + 1.0) < tol) return -1.0;
-  return x;
-}
-
-void snap_placement(pinocchio::SE3 &M) {
-  for (int i = 0; i < 3; ++i) {
-    M.translation()[i] = snap(M.translation()[i]);
-    for (int j = 0; j < 3; ++j) M.rotation()(i, j) = snap(M.rotation()(i, j));
-  }
-}
-
-template <typename Derived>
-SX to_sx(const Eigen::MatrixBase<Derived> &m) {
+SX to_sx(const MatrixSX &m) {
   SX out = SX::zeros(m.rows(), m.cols());
   for (Eigen::Index i = 0; i < m.rows(); ++i)
     for (Eigen::Index j = 0; j < m.cols(); ++j) out(i, j) = m(i, j);
-  return out;
-}
-
-VectorSX to_eigen(const SX &v) {
-  VectorSX out(v.size1());
-  for (casadi_int i = 0; i < v.size1(); ++i) out[i] = v(i);
   return out;
 }
 
@@ -86,7 +47,79 @@ void save(const casadi::Function &f, const std::string &outdir) {
     throw std::runtime_error("cannot rename " + tmp_path + " to " + final_path);
 }
 
-ModelD load_model(const std::string &urdf) {
+}  // namespace hicgen
+
+namespace {
+
+using namespace hicgen;
+using ModelD = pinocchio::Model;
+
+constexpr double ROTATION_SNAP_ULPS = 4.0;
+
+// A rotation entry within a few ulps of 1.0 of 0 or +-1 is that value (rounding of cos/sin at multiples of pi/2).
+double snap_rotation_entry(double x) {
+  const double tol = ROTATION_SNAP_ULPS * std::numeric_limits<double>::epsilon();
+  for (const double exact : {0.0, 1.0, -1.0})
+    if (std::fabs(x - exact) <= tol) return exact;
+  return x;
+}
+
+void snap_rotation(pinocchio::SE3 &M) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) M.rotation()(i, j) = snap_rotation_entry(M.rotation()(i, j));
+}
+
+template <typename Axis>
+void snap_axis(Axis &axis) {
+  for (int i = 0; i < 3; ++i) axis[i] = snap_rotation_entry(axis[i]);
+}
+
+// The parsed joint as a joint of the chain collection; anything else is not a 1-DoF chain joint.
+ModelChainD::JointModel chain_joint(const ModelD &model, pinocchio::JointIndex i, const std::string &urdf) {
+  using J = ModelChainD::JointModel;
+  const auto &jm = model.joints[i].toVariant();
+  if (boost::get<pinocchio::JointModelRX>(&jm)) return J(pinocchio::JointModelRX());
+  if (boost::get<pinocchio::JointModelRY>(&jm)) return J(pinocchio::JointModelRY());
+  if (boost::get<pinocchio::JointModelRZ>(&jm)) return J(pinocchio::JointModelRZ());
+  if (boost::get<pinocchio::JointModelPX>(&jm)) return J(pinocchio::JointModelPX());
+  if (boost::get<pinocchio::JointModelPY>(&jm)) return J(pinocchio::JointModelPY());
+  if (boost::get<pinocchio::JointModelPZ>(&jm)) return J(pinocchio::JointModelPZ());
+  if (const auto *r = boost::get<pinocchio::JointModelRevoluteUnaligned>(&jm)) {
+    Eigen::Vector3d axis = r->axis;
+    snap_axis(axis);
+    return J(pinocchio::JointModelRevoluteUnaligned(axis));
+  }
+  if (const auto *p = boost::get<pinocchio::JointModelPrismaticUnaligned>(&jm)) {
+    Eigen::Vector3d axis = p->axis;
+    snap_axis(axis);
+    return J(pinocchio::JointModelPrismaticUnaligned(axis));
+  }
+  throw BadInput(urdf + ": joint '" + model.names[i] + "' is a " + model.joints[i].shortname() +
+                 "; hicgen supports serial chains of revolute/prismatic joints with nq == nv == 1");
+}
+
+// The parsed model, rotation artefacts snapped, in the chain joint collection (same joints, frames, ids).
+ModelChainD chain_model(const ModelD &model, const std::string &urdf) {
+  ModelChainD out;
+  out.name = model.name;
+  out.gravity = model.gravity;
+  for (pinocchio::JointIndex i = 1; i < (pinocchio::JointIndex)model.njoints; ++i) {
+    pinocchio::SE3 placement = model.jointPlacements[i];
+    snap_rotation(placement);
+    const auto id = out.addJoint(model.parents[i], chain_joint(model, i, urdf), placement, model.names[i]);
+    out.inertias[id] = model.inertias[i];
+  }
+  for (std::size_t k = 1; k < model.frames.size(); ++k) {
+    auto frame = model.frames[k];
+    snap_rotation(frame.placement);
+    out.addFrame(pinocchio::FrameTpl<double, 0>(frame.name, frame.parentJoint, frame.parentFrame, frame.placement,
+                                                frame.type, frame.inertia),
+                 false);  // the joint inertias above already hold every body's inertia
+  }
+  return out;
+}
+
+ModelChainD load_model(const std::string &urdf) {
   {
     std::ifstream probe(urdf);
     if (!probe) throw BadInput(urdf + ": URDF file not found or not readable");
@@ -101,9 +134,7 @@ ModelD load_model(const std::string &urdf) {
     throw BadInput(urdf + ": hicgen supports serial chains of revolute/prismatic joints (nq == nv); got nq = " +
                    std::to_string(model.nq) + ", nv = " + std::to_string(model.nv));
   if (model.nv == 0) throw BadInput(urdf + ": the model has no moving joint");
-  for (auto &M : model.jointPlacements) snap_placement(M);
-  for (auto &frame : model.frames) snap_placement(frame.placement);
-  return model;
+  return chain_model(model, urdf);
 }
 
 }  // namespace
@@ -117,64 +148,26 @@ int main(int argc, char **argv) {
   const std::string outdir = argv[2];
   const std::vector<std::string> frames(argv + 3, argv + argc);
   try {
-    ModelD model_d = load_model(urdf);
-    std::vector<pinocchio::FrameIndex> frame_ids;
-    for (const auto &name : frames) {
-      if (!model_d.existFrame(name))
-        throw BadInput(urdf + ": frame '" + name + "' not found in the model");
-      frame_ids.push_back(model_d.getFrameId(name));
-    }
+    const ModelChainD model_d = load_model(urdf);
+    for (const auto &name : frames)
+      if (!model_d.existFrame(name)) throw BadInput(urdf + ": frame '" + name + "' not found in the model");
 
     const ModelSX model = model_d.cast<SX>();
-    DataSX data(model);
-    ModelSX model_nograv = model;
-    model_nograv.gravity.setZero();
-    DataSX data_nograv(model_nograv);
-
     const int nv = model.nv;
-    const SX q = SX::sym("q", nv);
-    const SX v = SX::sym("v", nv);
-    const VectorSX q_e = to_eigen(q);
-    const VectorSX v_e = to_eigen(v);
-    const VectorSX zero_e = VectorSX::Zero(nv);
-
-    // M(q): CRBA fills the upper triangle only.
-    pinocchio::crba(model, data, q_e);
-    MatrixSX M = data.M;
-    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-    save(casadi::Function("M", {q}, {to_sx(M)}, {"q"}, {"M"}), outdir);
-
-    pinocchio::computeMinverse(model, data, q_e);
-    MatrixSX Minv = data.Minv;
-    Minv.triangularView<Eigen::StrictlyLower>() = Minv.transpose().triangularView<Eigen::StrictlyLower>();
-    save(casadi::Function("Minv", {q}, {to_sx(Minv)}, {"q"}, {"Minv"}), outdir);
-
-    const VectorSX C_qdot = pinocchio::rnea(model_nograv, data_nograv, q_e, v_e, zero_e);
-    save(casadi::Function("C_qdot", {q, v}, {to_sx(C_qdot)}, {"q", "v"}, {"C_qdot"}), outdir);
-
-    const VectorSX g = pinocchio::computeGeneralizedGravity(model, data, q_e);
-    save(casadi::Function("g", {q}, {to_sx(g)}, {"q"}, {"g"}), outdir);
-
-    // Frame kinematics: one forward pass with (q, v, a = 0) serves pose, Jacobian and drift.
-    pinocchio::forwardKinematics(model, data, q_e, v_e, zero_e);
-    pinocchio::updateFramePlacements(model, data);
-    pinocchio::computeJointJacobians(model, data, q_e);
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      const auto id = frame_ids[k];
-      const std::string &name = frames[k];
-      const auto &oMf = data.oMf[id];
-      save(casadi::Function("pose_" + name, {q}, {to_sx(oMf.translation()), to_sx(oMf.rotation())}, {"q"},
-                            {"p", "R"}),
-           outdir);
-
-      MatrixSX J = MatrixSX::Zero(6, nv);
-      pinocchio::getFrameJacobian(model, data, id, pinocchio::LOCAL_WORLD_ALIGNED, J);
-      save(casadi::Function("J_" + name, {q}, {to_sx(J)}, {"q"}, {"J"}), outdir);
-
-      const auto acc = pinocchio::getFrameClassicalAcceleration(model, data, id, pinocchio::LOCAL_WORLD_ALIGNED);
-      save(casadi::Function("Jdot_qdot_" + name, {q, v}, {to_sx(acc.toVector())}, {"q", "v"}, {"Jdot_qdot"}),
-           outdir);
+    Symbols s;
+    s.q = SX::sym("q", nv);
+    s.v = SX::sym("v", nv);
+    s.q_e = VectorSX(nv);
+    s.v_e = VectorSX(nv);
+    for (int i = 0; i < nv; ++i) {
+      s.q_e[i] = s.q(i);
+      s.v_e[i] = s.v(i);
     }
+    s.zero_e = VectorSX::Zero(nv);
+
+    export_inertia(model, s, outdir);
+    export_bias(model, s, outdir);
+    export_frames(model, s, frames, outdir);
   } catch (const BadInput &e) {
     std::cerr << "hicgen-export: error: " << e.what() << "\n";
     return 2;

@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
+
+TWO_PI = 2.0 * math.pi
 
 
 def wrap(a):
-    """Angle wrapped to (-pi, pi]: atan2(sin a, cos a)."""
-    return ca.atan2(ca.sin(a), ca.cos(a))
+    """Angle wrapped to [-pi, pi): a - 2 pi floor(a / 2 pi + 1/2), the same angle as atan2(sin a, cos a)
+    (docs/law.md; the two differ only at the boundary, -pi here) for a tenth of its cost: one floor
+    instead of sin, cos and atan2 (~300 x86 instructions per angle)."""
+    return a - TWO_PI * ca.floor(a * (1.0 / TWO_PI) + 0.5)
+
+
+def branchless_max(a, b):
+    """max(a, b) as a select (a > b ? a : b): C's fmax is a libm call, and every call spills all live
+    xmm registers of the law; equal to fmax(a, b) unless b is NaN."""
+    return ca.if_else(a > b, a, b)
 
 
 def zyx_from_R(R):
@@ -23,7 +35,7 @@ class RateMap:
     def __init__(self, Phi, cos_theta, cos_min, trig=None):
         """trig = (sin psi, cos psi, sin theta) when already known (see of_R), else from Phi."""
         psi, theta = Phi[0], Phi[1]
-        self.c_bar = ca.fmax(cos_theta, cos_min)
+        self.c_bar = branchless_max(cos_theta, cos_min)
         self.s_psi, self.c_psi, self.s_theta = trig if trig is not None else (ca.sin(psi), ca.cos(psi), ca.sin(theta))
 
     @classmethod
@@ -32,7 +44,7 @@ class RateMap:
         recomputed from the angles: sin psi = R10 / cos theta, cos psi = R00 / cos theta,
         sin theta = -R20 (four transcendental calls fewer; 0 / tiny = 0 at the exact singularity)."""
         Phi, cos_theta = zyx_from_R(R)
-        den = ca.fmax(cos_theta, 1e-300)
+        den = cos_theta + 1e-300  # = max(cos_theta, 1e-300) for cos_theta >= 0 (a sqrt) above 1e-284
         return Phi, cos_theta, cls(Phi, cos_theta, cos_min, (R[1, 0] / den, R[0, 0] / den, -R[2, 0]))
 
     def T(self):

@@ -72,7 +72,9 @@ def blkdiag(A, B):
 
 
 def min_of(values):
+    """The smallest value, by selects (v < out ? v : out) rather than C's fmin (a libm call that makes
+    the compiler spill every live register around it); equal to fmin for non-NaN values."""
     out = values[0]
     for v in values[1:]:
-        out = ca.fmin(out, v)
+        out = ca.if_else(v < out, v, out)
     return out

@@ -1,4 +1,4 @@
-"""The exported Pinocchio<casadi::SX> primitives, loaded and called on symbols."""
+"""The exported primitives (hicgen/exporter), loaded and called on symbols."""
 
 from __future__ import annotations
 
@@ -8,28 +8,43 @@ import casadi as ca
 
 from hicgen.config import RobotConfig
 
+CHAIN_PREFIX = "chain_"  # hicgen.exporter.chain.PREFIX (not imported: symbolic/ does not depend on the exporter)
+SOURCES = ("chain", "pinocchio")
+
 
 class Primitives:
-    """M(q), C(q,v)v, g(q) and, per configured frame, pose, Jacobian (LWA) and drift Jdot v."""
+    """M(q), C(q,v)v, g(q) and, per configured frame, pose, Jacobian (LWA) and drift Jdot v.
 
-    def __init__(self, cfg: RobotConfig, directory: Path):
+    source "chain" (the default when exported): the chain recursions (hicgen/exporter/chain.py), one
+    shared forward pass, fewer SX operations; "pinocchio": Pinocchio's algorithms on SX
+    (export.cpp). Both equal numeric Pinocchio (tests/test_primitives.py, test_exporter_chain.py).
+    Minv is Pinocchio's in both."""
+
+    def __init__(self, cfg: RobotConfig, directory: Path, source: str | None = None):
         self.directory = Path(directory)
+        if source is None:
+            source = "chain" if (self.directory / f"{CHAIN_PREFIX}M.casadi").is_file() else "pinocchio"
+        if source not in SOURCES:
+            raise ValueError(f"primitives source {source!r}: expected one of {SOURCES}")
+        self.source = source
+        self._prefix = CHAIN_PREFIX if source == "chain" else ""
         self._f: dict[str, ca.Function] = {}
         self.nv = self._load("M").size1_out(0)
 
-    def _load(self, name: str) -> ca.Function:
-        if name not in self._f:
-            path = self.directory / f"{name}.casadi"
+    def _load(self, name: str, prefixed: bool = True) -> ca.Function:
+        file = (self._prefix if prefixed else "") + name
+        if file not in self._f:
+            path = self.directory / f"{file}.casadi"
             if not path.is_file():
                 raise FileNotFoundError(f"{path}: primitive not exported (run `make primitives`)")
-            self._f[name] = ca.Function.load(str(path))
-        return self._f[name]
+            self._f[file] = ca.Function.load(str(path))
+        return self._f[file]
 
     def M(self, q):
         return self._load("M")(q)
 
     def Minv(self, q):
-        return self._load("Minv")(q)
+        return self._load("Minv", prefixed=False)(q)
 
     def C_qdot(self, q, v):
         return self._load("C_qdot")(q, v)
