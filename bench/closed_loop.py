@@ -6,6 +6,9 @@ leaves G out, config gravity_compensated_by_robot) is emulated with MuJoCo's gra
 bodies. Scenario: tool down 5 mm above the object, hold the pose on x, y and the attitude, force
 control on z (F_des = -5 N: the hand goes down, touches the object and presses), so contacts are
 part of the cost. Reports simulated seconds per wall second and where the wall time goes.
+
+`plain_c` runs the same scenario in bench/plain_loop.c: MuJoCo's C API and the generated runtime
+linked statically, no Python in the loop.
 """
 
 from __future__ import annotations
@@ -15,15 +18,16 @@ import time
 import numpy as np
 
 
-def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
+def _scenario(cfg, ctrl):
+    """(spec, model, data at q0, qpos addresses, F/T sensordata addresses, q0, theta_ft, x_des, F_des, s)."""
     import mujoco
 
     from hicgen.sim import twin
-
     from hicgen.sim.ik import solve_ik
 
     scene = twin.SceneParams()
-    model = twin.build_model(cfg, scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
+    spec = twin.build_spec(cfg, scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
+    model = spec.compile()
     data = mujoco.MjData(model)
     qadr = twin.joint_qpos_adr(model)
     f_adr, t_adr = twin.ft_sensor_adr(model)
@@ -31,15 +35,23 @@ def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
                   np.random.default_rng(0))
     data.qpos[qadr] = q0
     mujoco.mj_forward(model, data)
-
     # the payload the F/T calibration finds (the twin's hand, no sensor bias here)
     site = model.site(twin.FT_SITE)
     mass = float(model.body_subtreemass[site.bodyid[0]])
     R = data.site_xmat[site.id].reshape(3, 3)
     com = R.T @ (data.subtree_com[site.bodyid[0]] - data.site_xpos[site.id])
-    rt = ctrl.runtime({"theta_ft": np.r_[mass, mass * com, np.zeros(6)]})
+    theta = np.r_[mass, mass * com, np.zeros(6)]
     x_des = ctrl.law.forward_kinematics(q=q0)["x"]
-    F_des, s = np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0])
+    return spec, model, data, qadr, (f_adr, t_adr), q0, theta, x_des, np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0])
+
+
+def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
+    import mujoco
+
+    from hicgen.sim import twin
+
+    _, model, data, qadr, (f_adr, t_adr), q0, theta, x_des, F_des, s = _scenario(cfg, ctrl)
+    rt = ctrl.runtime({"theta_ft": theta})
     steps = int(round(sim_seconds / model.opt.timestep))
     t_ctrl = t_phys = 0.0
     status_or, ws_F_z = 0, []
@@ -67,3 +79,32 @@ def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
         status_or=status_or, status_bits=ctrl.decode_status(status_or), n_contacts_final=int(data.ncon),
         notes="F/T payload set to the twin's hand (what the calibration finds); sensor without noise or bias",
     )
+
+
+def plain_c(cfg, ctrl, gen_dir, lib_dir, work_dir, sim_seconds: float = 10.0) -> dict:
+    """The same scenario in bench/plain_loop.c (MuJoCo C API + the generated runtime, static): steps per second."""
+    import subprocess
+    import sysconfig
+    from pathlib import Path
+
+    spec, model, _, qadr, (f_adr, t_adr), q0, theta, x_des, F_des, s = _scenario(cfg, ctrl)
+    work = Path(work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    scene, setup, exe, out = work / "loop_scene.xml", work / "loop_setup.txt", work / "plain_loop", work / "plain_loop.json"
+    scene.write_text(spec.to_xml())
+    nums = [len(qadr), *map(int, qadr), f_adr.start, t_adr.start, *map(repr, map(float, q0)), *map(repr, map(float, theta)),
+            *map(repr, map(float, x_des)), *map(repr, map(float, F_des)), *map(repr, map(float, s))]
+    setup.write_text(" ".join(map(str, nums)) + "\n")
+    mj = Path(sysconfig.get_paths()["purelib"]) / "mujoco"
+    P = ctrl.manifest["prefix"]
+    src = Path(__file__).with_name("plain_loop.c")
+    subprocess.run(["gcc", "-std=gnu11", "-O2", "-Wall", "-Wextra", f"-DHICGEN_P={P}", f'-DHICGEN_HEADER="{P}.h"',
+                    f"-I{gen_dir}", f"-I{mj / 'include'}", "-o", str(exe), str(src), str(Path(lib_dir) / f"libhicgen_{P}.a"),
+                    str(next(mj.glob("libmujoco.so*"))), f"-Wl,-rpath,{mj}", "-lm"], check=True)
+    subprocess.run([str(exe), str(scene), str(setup), str(sim_seconds), str(out)], check=True)
+    import json
+
+    res = json.loads(out.read_text())
+    res.update(measured=True, scenario="as the Python closed loop", status_bits=ctrl.decode_status(res["status_or"]),
+               note="generated library -O2 (static), plain_loop.c -O2, MuJoCo from the wheel")
+    return res

@@ -2,16 +2,17 @@
 
     .venv/bin/python bench/exporter_build.py [--out out/bench/exporter_build.json] [--only NAME ...]
 
-Each variant is built from a copy of hicgen/exporter/ in a temporary folder by build.mk itself
-(`make -f build.mk` with EXPORTER_DIR, EXPORTER_SRCS, EXPORTER_OPT, EXPORTER_JOBS overridden), under
-`/usr/bin/time -v`: wall clock, user + system CPU of make and its children, and the peak RSS of the
-largest compiler process. Variants, one at a time (never two heavy compiles at once):
+The default build is build.mk's own rule (`make -f hicgen/exporter/build.mk` into a temporary folder).
+Every other variant is compiled from a copy of hicgen/exporter/ with build.mk's flags (EXPORTER_OPT
+overridden) by a small makefile (-jN for the four-unit variants), under `/usr/bin/time -v`: wall
+clock, user + system CPU of make and its children, and the peak RSS of the largest compiler process.
+Variants, one at a time (never two heavy compiles at once):
 
 - `before`: the exporter of 4ba75ee (one translation unit, Pinocchio's default joint collection, -O1).
-- `default-joints`: today's sources with Pinocchio's 25-joint default collection (the variant the
-  chain collection replaces), one TU or four.
-- `chain`: today's sources (8 revolute/prismatic joint types), one TU (all four .cpp #included in
-  one file) or four TUs (-j1 or -j2), -O0 or -O1, with or without a precompiled exporter.hpp.
+- `default joints`: today's sources with Pinocchio's 25-joint default collection (what the chain
+  collection replaces), one TU (all four .cpp #included in one file) or four.
+- `chain joints`: today's sources (8 revolute/prismatic joint types), one TU or four TUs (-j1 or -j2),
+  -O0 or -O1, with or without a precompiled exporter.hpp.
 
 Each built binary is run on the LWR4+ and its primitives compared with those of the default build
 (numerically, on random inputs). The machine is shared: the load average before each build is
@@ -37,19 +38,19 @@ PY = sys.executable
 BEFORE_REV = "4ba75ee"
 TUS = ["export.cpp", "export_inertia.cpp", "export_bias.cpp", "export_frames.cpp"]
 
-# name: (sources: "before" | "unity" | "tus", joint collection, opt, jobs, pch)
+# name: (sources: "before" | "unity" | "tus" | "make", joint collection, opt, jobs, pch)
 VARIANTS = {
     "before (1 TU, default joints, -O1)": ("before", "default", "-O1", 1, False),
     "1 TU, default joints, -O0": ("unity", "default", "-O0", 1, False),
     "4 TUs -j2, default joints, -O0": ("tus", "default", "-O0", 2, False),
     "1 TU, chain joints, -O1": ("unity", "chain", "-O1", 1, False),
-    "1 TU, chain joints, -O0": ("unity", "chain", "-O0", 1, False),
+    "1 TU, chain joints, -O0 (default build: build.mk)": ("make", "chain", "-O0", 1, False),
     "4 TUs -j1, chain joints, -O0": ("tus", "chain", "-O0", 1, False),
     "4 TUs -j2, chain joints, -O1": ("tus", "chain", "-O1", 2, False),
-    "4 TUs -j2, chain joints, -O0 (default build)": ("tus", "chain", "-O0", 2, False),
+    "4 TUs -j2, chain joints, -O0": ("tus", "chain", "-O0", 2, False),
     "4 TUs -j2, chain joints, -O0, precompiled header": ("tus", "chain", "-O0", 2, True),
 }
-DEFAULT = "4 TUs -j2, chain joints, -O0 (default build)"
+DEFAULT = "1 TU, chain joints, -O0 (default build: build.mk)"
 
 
 def log(msg):
@@ -57,6 +58,7 @@ def log(msg):
 
 
 def prepare(tmp: Path, sources: str, joints: str) -> list[Path]:
+    """A copy of hicgen/exporter/ in tmp/src for the variant; returns the translation units."""
     src = tmp / "src"
     shutil.copytree(SRC, src, ignore=shutil.ignore_patterns("__pycache__", "*.py"))
     if joints == "default":
@@ -79,10 +81,26 @@ def prepare(tmp: Path, sources: str, joints: str) -> list[Path]:
     return [src / tu for tu in TUS]
 
 
-def make_vars(tmp: Path, srcs: list[Path], opt: str, jobs: int) -> list[str]:
-    return [f"PY={PY}", f"EXPORTER_DIR={tmp / 'src'}", f"EXPORTER_SRCS={' '.join(map(str, srcs))}",
-            f"EXPORTER={tmp / 'hicgen-export'}", f"EXPORTER_OBJDIR={tmp / 'obj'}", f"EXPORTER_OPT={opt}",
-            f"EXPORTER_JOBS={jobs}"]
+def flags(opt: str) -> tuple[list[str], list[str]]:
+    """EXPORTER_CXXFLAGS / EXPORTER_LDFLAGS of build.mk with EXPORTER_OPT = opt."""
+    mk = (f"PY := {PY}\nEXPORTER_OPT := {opt}\ninclude hicgen/exporter/build.mk\n"
+          "print: ; @echo $(EXPORTER_CXXFLAGS) ; echo $(EXPORTER_LDFLAGS)\n")
+    out = subprocess.run(["make", "-s", "--no-print-directory", "-f", "-", "print"], input=mk, text=True, check=True,
+                         capture_output=True, cwd=ROOT).stdout.splitlines()
+    return out[0].split(), out[1].split()
+
+
+def variant_makefile(tmp: Path, tus: list[Path], opt: str) -> Path:
+    """A makefile compiling each unit to an object (in parallel under -jN), then linking."""
+    cxx, ld = flags(opt)
+    objs = [tmp / "obj" / (tu.stem + ".o") for tu in tus]
+    lines = [f"CXXFLAGS := {' '.join(cxx)}", f"LDFLAGS := {' '.join(ld)}",
+             f"{tmp / 'hicgen-export'}: {' '.join(map(str, objs))}", "\t$(CXX) -o $@ $^ $(LDFLAGS)"]
+    for tu, obj in zip(tus, objs):
+        lines += [f"{obj}: {tu}", f"\t@mkdir -p {obj.parent}", "\t$(CXX) $(CXXFLAGS) -c -o $@ $<"]
+    mk = tmp / "variant.mk"
+    mk.write_text("\n".join(lines) + "\n")
+    return mk
 
 
 def timed_v(cmd: list[str], cwd: Path) -> dict:
@@ -100,46 +118,37 @@ def timed_v(cmd: list[str], cwd: Path) -> dict:
                 peak_rss_mb=int(field("Maximum resident set size (kbytes)")) / 1024, log=proc.stdout.strip().splitlines())
 
 
-def build(name: str, spec, keep: Path | None = None) -> dict:
+def build(name: str, spec) -> dict:
     sources, joints, opt, jobs, pch = spec
     wait_for_compilers()
     load = os.getloadavg()[0]
     tmp = Path(tempfile.mkdtemp(prefix="hicgen-exporter-build-"))
     try:
-        srcs = prepare(tmp, sources, joints)
-        mk = ["make", "--no-print-directory", "-f", str(tmp / "src" / "build.mk"), *make_vars(tmp, srcs, opt, jobs)]
+        exe = tmp / "hicgen-export"
         pch_t = None
-        if pch:  # the header compiled once with the units' exact flags; gcc picks exporter.hpp.gch up
-            cxxflags = _cxxflags(tmp, opt)
-            pch_t = timed_v(["g++", *cxxflags, "-x", "c++-header", str(tmp / "src" / "exporter.hpp"), "-o",
-                             str(tmp / "src" / "exporter.hpp.gch")], ROOT)
-        t = timed_v(mk + [str(tmp / "hicgen-export")], ROOT)
+        if sources == "make":  # build.mk's own rule, as `make exporter` runs it
+            t = timed_v(["make", "--no-print-directory", "-f", "hicgen/exporter/build.mk", f"PY={PY}", f"EXPORTER={exe}",
+                         f"EXPORTER_OPT={opt}", str(exe)], ROOT)
+        else:
+            tus = prepare(tmp, sources, joints)
+            if pch:  # the header compiled once with the units' exact flags; gcc picks exporter.hpp.gch up
+                pch_t = timed_v(["g++", *flags(opt)[0], "-x", "c++-header", str(tmp / "src" / "exporter.hpp"), "-o",
+                                 str(tmp / "src" / "exporter.hpp.gch")], ROOT)
+            t = timed_v(["make", "--no-print-directory", f"-j{jobs}", "-f", str(variant_makefile(tmp, tus, opt))], ROOT)
         if pch_t:
             t = dict(wall_s=t["wall_s"] + pch_t["wall_s"], cpu_s=t["cpu_s"] + pch_t["cpu_s"],
-                     peak_rss_mb=max(t["peak_rss_mb"], pch_t["peak_rss_mb"]), log=t["log"],
-                     pch_wall_s=pch_t["wall_s"])
+                     peak_rss_mb=max(t["peak_rss_mb"], pch_t["peak_rss_mb"]), log=t["log"], pch_wall_s=pch_t["wall_s"])
         t.update(loadavg_1min_before=load, sources=sources, joints=joints, opt=opt, jobs=jobs, pch=pch)
-        exe = tmp / "hicgen-export"
         out = tmp / "prims"
         out.mkdir()
         t0 = time.perf_counter()
         subprocess.run([str(exe), str(ROOT / "hicgen/robots/lwr4plus/lwr4plus.urdf"), str(out), "ft_sensor_tool",
                         "contact_point", "lwr_link_4", "lwr_link_5"], check=True)
         t["export_run_s"] = time.perf_counter() - t0
-        if keep is not None:
-            shutil.copytree(out, keep / name.replace(" ", "_").replace("/", ""), dirs_exist_ok=True)
-        t["primitives"] = str(out)
         t["_outputs"] = {p.stem: p.read_bytes() for p in out.glob("*.casadi")}
         return t
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def _cxxflags(tmp: Path, opt: str) -> list[str]:
-    mk = (f"PY := {PY}\nEXPORTER_OPT := {opt}\ninclude {tmp / 'src' / 'build.mk'}\n"
-          "print: ; @echo $(EXPORTER_CXXFLAGS)\n")
-    return subprocess.run(["make", "-s", "--no-print-directory", "-f", "-", "print"], input=mk, text=True, check=True,
-                          capture_output=True, cwd=ROOT).stdout.split()
 
 
 def wait_for_compilers(poll_s: float = 10.0) -> None:

@@ -1,13 +1,16 @@
 /* bench/harness.c -- one timing loop for every C/C++ candidate of `make bench`.
  *
- * usage: harness STATES OUT.json BATCHES CALLS PREFIX GEN_O2.so GEN_NATIVE.so PINB.so URDF S E L4 L5
- *                [PROFILE_CANDIDATE PROFILE_CALLS]      (GEN_NATIVE.so may be "-")
+ * usage: harness STATES OUT.json BATCHES CALLS PREFIX GENLIST STEPS PINB.so URDF ARM_URDF S E L4 L5
+ *                [PROFILE_CANDIDATE PROFILE_CALLS]
  *
+ * GENLIST: label=lib.so,label=lib.so,... the generated library built with several flag sets (same
+ * sources); the first is the reference every law candidate is checked against (the default build).
+ * STEPS: comma list of the labels whose runtime steps are timed too, or "-".
  * STATES (written by bench/run.py, float64): a header, K random law states (hic_tau and approach_tau
  * inputs in the generated functions' order) and K_rt samples of a smooth 1 kHz joint path for the
- * runtime steps. The two generated libraries (same sources, -O2 and -O3 -march=native) and the
- * Pinocchio baselines are dlopen'ed (RTLD_LOCAL | RTLD_DEEPBIND: the same symbol names coexist);
- * every candidate is called through one function pointer, so they all pay the same call overhead.
+ * runtime steps. The generated libraries and the Pinocchio baselines are dlopen'ed (RTLD_LOCAL |
+ * RTLD_DEEPBIND: the same symbol names coexist); every candidate is called through one function
+ * pointer, so they all pay the same call overhead.
  *
  * 1. Check: every candidate runs on every state; its outputs are compared with the generated -O2
  *    law (relative deviation ||a - b|| / ||b|| per output, max over states).
@@ -31,7 +34,8 @@
 #define N_HIC_OUT 8
 #define N_APP_IN 7
 #define HDR (19 + N_HIC_IN) /* magic, n, K, hic_len, app_len, K_rt, gravity, b_p_ws, b_R_ws, hic input sizes */
-#define MAXC 16
+#define MAXC 32
+#define MAXLIB 8
 
 static int hic_in_sz[N_HIC_IN]; /* from the states header (the generated function's input sizes) */
 static const int hic_out_sz[N_HIC_OUT] = {NJ, 6, 6, 6, 3, 1, 1, 1};
@@ -162,16 +166,17 @@ static void deviations(cand *c, const cand *ref) {
 
 int main(int argc, char **argv) {
   cand C[MAXC];
-  int nc = 0, i, b, k;
+  int nc = 0, i, b, k, nlib = 0;
   long B, N;
   FILE *f;
   long nread, total;
-  void *lib[2], *pin;
+  void *lib[MAXLIB], *pin;
+  char *lib_label[MAXLIB];
   void *pctx;
   const char *prefix;
-  char pfx[128];
+  char pfx[128], ref_name[80];
   if (argc != 15 && argc != 17) {
-    fprintf(stderr, "usage: %s STATES OUT.json BATCHES CALLS PREFIX GEN_O2.so GEN_NATIVE.so PINB.so URDF ARM_URDF S E L4 L5 "
+    fprintf(stderr, "usage: %s STATES OUT.json BATCHES CALLS PREFIX GENLIST STEPS PINB.so URDF ARM_URDF S E L4 L5 "
                     "[PROFILE_CANDIDATE PROFILE_CALLS]\n", argv[0]);
     return 2;
   }
@@ -213,26 +218,39 @@ int main(int argc, char **argv) {
   }
 
   /* ---- candidates */
-  lib[0] = must_dlopen(argv[6]);
-  lib[1] = strcmp(argv[7], "-") ? must_dlopen(argv[7]) : NULL; /* "-": no native build (valgrind: no AVX-512) */
+  {
+    char *list = strdup(argv[6]), *tok, *save = NULL;
+    for (tok = strtok_r(list, ",", &save); tok && nlib < MAXLIB; tok = strtok_r(NULL, ",", &save)) {
+      char *eq = strchr(tok, '=');
+      if (!eq) { fprintf(stderr, "harness: GENLIST entry %s is not label=lib.so\n", tok); return 2; }
+      *eq = 0;
+      lib_label[nlib] = tok;
+      lib[nlib++] = must_dlopen(eq + 1);
+    }
+    if (!nlib) { fprintf(stderr, "harness: empty GENLIST\n"); return 2; }
+    snprintf(ref_name, sizeof ref_name, "gen_%s", lib_label[0]);
+  }
   pin = must_dlopen(argv[8]);
   pctx = ((pinb_create_fn)sym(pin, "", "pinb_create"))(argv[9], argv[10], argv[11], argv[12], argv[13], argv[14],
                                                        states + 7, states + 10, (int)states[6]);
   if (!pctx) return 2;
   snprintf(pfx, sizeof pfx, "%s_", prefix);
   memset(C, 0, sizeof C);
-  for (k = 0; k < (lib[1] ? 2 : 1); ++k) {
-    const char *opt = k == 0 ? "O2" : "native";
-    char *names = malloc(256);
+  for (k = 0; k < nlib; ++k) {
+    const char *opt = lib_label[k];
+    char *names = malloc(256), steps[256], *tok, *save = NULL;
+    int timed_steps = 0;
+    snprintf(steps, sizeof steps, "%s", argv[7]);
+    for (tok = strtok_r(steps, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) timed_steps |= !strcmp(tok, opt);
     snprintf(names, 64, "gen_%s", opt);
     snprintf(names + 64, 64, "gen_%s", opt);
     snprintf(names + 128, 64, "gen_%s_step", opt);
     snprintf(names + 192, 64, "gen_%s_step", opt);
-    C[nc++] = (cand){.name = names, .group = "hic_law", .ref = "gen_O2", .kind = LAW_C, .hic = 1,
+    C[nc++] = (cand){.name = names, .group = "hic_law", .ref = ref_name, .kind = LAW_C, .hic = 1,
                      .cf = (casadi_fn)sym(lib[k], pfx, "hic_tau")};
-    C[nc++] = (cand){.name = names + 64, .group = "approach_law", .ref = "gen_O2", .kind = LAW_C, .hic = 0,
+    C[nc++] = (cand){.name = names + 64, .group = "approach_law", .ref = ref_name, .kind = LAW_C, .hic = 0,
                      .cf = (casadi_fn)sym(lib[k], pfx, "approach_tau")};
-    for (i = 0; i < 2; ++i) {
+    for (i = 0; i < 2 && timed_steps; ++i) {
       void *ctl = aligned_alloc(64, (((sizeof_fn)sym(lib[k], pfx, "sizeof_controller"))() + 63) / 64 * 64);
       void *par = malloc(((sizeof_fn)sym(lib[k], pfx, "sizeof_params"))());
       unsigned st;
@@ -246,13 +264,15 @@ int main(int argc, char **argv) {
                        .step_app = (step_approach_fn)sym(lib[k], pfx, "step_approach")};
     }
   }
-  C[nc++] = (cand){.name = "pin_best", .group = "hic_law", .ref = "gen_O2", .kind = LAW_PIN, .hic = 1,
+  C[nc++] = (cand){.name = "pin_best", .group = "hic_law", .ref = ref_name, .kind = LAW_PIN, .hic = 1,
                    .pf = (pinb_fn)sym(pin, "", "pinb_hic_best"), .ctx = pctx};
-  C[nc++] = (cand){.name = "pin_literal", .group = "hic_law", .ref = "gen_O2", .kind = LAW_PIN, .hic = 1,
+  C[nc++] = (cand){.name = "pin_delassus", .group = "hic_law", .ref = ref_name, .kind = LAW_PIN, .hic = 1,
+                   .pf = (pinb_fn)sym(pin, "", "pinb_hic_delassus"), .ctx = pctx};
+  C[nc++] = (cand){.name = "pin_literal", .group = "hic_law", .ref = ref_name, .kind = LAW_PIN, .hic = 1,
                    .pf = (pinb_fn)sym(pin, "", "pinb_hic_literal"), .ctx = pctx};
-  C[nc++] = (cand){.name = "pin_rnea", .group = "approach_law", .ref = "gen_O2", .kind = LAW_PIN, .hic = 0,
+  C[nc++] = (cand){.name = "pin_rnea", .group = "approach_law", .ref = ref_name, .kind = LAW_PIN, .hic = 0,
                    .pf = (pinb_fn)sym(pin, "", "pinb_approach_rnea"), .ctx = pctx};
-  C[nc++] = (cand){.name = "pin_crba", .group = "approach_law", .ref = "gen_O2", .kind = LAW_PIN, .hic = 0,
+  C[nc++] = (cand){.name = "pin_crba", .group = "approach_law", .ref = ref_name, .kind = LAW_PIN, .hic = 0,
                    .pf = (pinb_fn)sym(pin, "", "pinb_approach_crba"), .ctx = pctx};
   for (k = 0; k < nc; ++k) {
     C[k].out = calloc((size_t)K * (size_t)(C[k].hic ? HIC_OUT_LEN : NJ), sizeof(double));

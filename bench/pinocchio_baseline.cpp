@@ -10,6 +10,9 @@
 //                      Jacobians in one pass) + forwardKinematics(q, qd, 0) + rnea for C qd, frame
 //                      Jacobians, classical acceleration; the generated code's structure
 //                      (J_A = A J_S, one LLT of B, one LLT of J_S B^-1 J_S^T + mu I).
+//   pinb_hic_delassus  Pinocchio's O(n) path: Lambda_S^-1 from computeDelassusMatrix (the OSIM
+//                      recursion on articulated inertias, 6D constraint at S; no CRBA, no 7x7
+//                      factorization), B^-1 gamma_0 by ABA; the rest as pinb_hic_best.
 //   pinb_hic_literal   the seed's formulas as written: computeMinverse, nonLinearEffects - G,
 //                      J_A = blkdiag(I, T^-1) ws_J_E, explicit 6x6 inverses of Lambda_S^-1 and
 //                      Lambda_A^-1, Jbar_S and the 7x7 null projector.
@@ -26,6 +29,7 @@
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/delassus.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -64,6 +68,9 @@ struct Ctx {
   V3 b_p_ws;
   bool gravity_in_law;
   V7 zero = V7::Zero();
+  pinocchio::Data delassus_data;  // OSIM and ABA passes of pinb_hic_delassus
+  std::vector<pinocchio::RigidConstraintModel> contact;  // 6D constraint at S (LOCAL: S axes)
+  std::vector<pinocchio::RigidConstraintData> contact_data;
 };
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
@@ -168,6 +175,10 @@ void *pinb_create(const char *urdf, const char *arm_urdf, const char *S, const c
         delete c;
         return nullptr;
       }
+    const auto &fS = c->arm.frames[c->S];
+    c->contact.emplace_back(pinocchio::CONTACT_6D, c->arm, fS.parentJoint, fS.placement, pinocchio::LOCAL);
+    c->contact_data.emplace_back(c->contact.back());
+    c->delassus_data = pinocchio::Data(c->arm);
     c->b_p_ws = Map3(b_p_ws);
     c->ws_R_b = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b_R_ws_rowmajor).transpose();
     c->gravity_in_law = gravity_in_law != 0;
@@ -229,6 +240,63 @@ int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
   V6 Ainv_u;
   Ainv_u << c.ws_R_b.transpose() * u.head<3>() + r.cross(b_u_w), b_u_w;
   const V6 wrench = llt_L.solve(Ainv_u - Binv_JT.transpose() * gamma_0);
+  const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
+  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  return 0;
+}
+
+int pinb_hic_delassus(void *ctx, const double *const *arg, double *const *res) {
+  Ctx &c = *static_cast<Ctx *>(ctx);
+  auto &m = c.arm;
+  auto &d = c.arm_data;
+  Map7 q(arg[0]), qd(arg[1]);
+  Map6 w_S(arg[2]);
+  const double mu = arg[14][0], cos_min = arg[15][0];
+
+  pinocchio::forwardKinematics(m, d, q, qd, c.zero);       // oMi, v, a (qdd = 0)
+  V7 h = pinocchio::rnea(c.arm_h, d, q, qd, c.zero);       // C qd of the arm
+  if (c.gravity_in_law) h += pinocchio::computeGeneralizedGravity(c.model, c.data, q);  // G: whole robot
+  pinocchio::computeJointJacobians(m, d, q);
+  for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(m, d, f);
+  J6 J_S, J_L4, J_L5;
+  J_S.setZero(); J_L4.setZero(); J_L5.setZero();
+  pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
+  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
+  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
+  const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
+
+  const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
+  double cos_theta;
+  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), cos_theta);
+  const Rates rt(Phi, cos_theta, cos_min);
+  const M3 Ti = rt.Tinv();
+  const V6 b_V_S = J_S * qd;
+  const V3 ws_v_E = c.ws_R_b * (b_V_S.head<3>() + b_V_S.tail<3>().cross(r)), ws_w = c.ws_R_b * b_V_S.tail<3>();
+  V6 x, xd, Jdot_A_qd;
+  x << c.ws_R_b * (b_p_E - c.b_p_ws), Phi;
+  const V3 Phi_dot = Ti * ws_w;
+  xd << ws_v_E, Phi_dot;
+  Jdot_A_qd << c.ws_R_b * b_Jdot_qd_E.head<3>(),
+      Ti * (c.ws_R_b * b_Jdot_qd_E.tail<3>() - rt.Tdot(Phi_dot) * Phi_dot);
+  const V3 ws_F = c.ws_R_b * w_S.head<3>();
+  const V6 a = outer_loop(arg, x, xd, ws_F);
+  V7 gamma_0;
+  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
+
+  // Lambda_S^-1 in S axes by the OSIM recursion, rotated to base axes; B^-1 gamma_0 by ABA (v = 0, no gravity)
+  M6 Lsi_S;
+  pinocchio::computeDelassusMatrix(m, c.delassus_data, q, c.contact, c.contact_data, Lsi_S, 0.0);
+  M6 rot = M6::Zero();
+  rot.topLeftCorner<3, 3>() = rot.bottomRightCorner<3, 3>() = d.oMf[c.S].rotation();
+  const M6 Lsi = rot * Lsi_S.selfadjointView<Eigen::Upper>() * rot.transpose() + mu * M6::Identity();
+  const V7 Binv_gamma_0 = pinocchio::aba(c.arm_h, c.delassus_data, q, c.zero, gamma_0);
+  const Eigen::LLT<M6> llt_L(Lsi);
+  const double pivot_min = llt_L.matrixLLT().diagonal().cwiseAbs2().minCoeff();
+  const V6 u = a - Jdot_A_qd;
+  const V3 b_u_w = c.ws_R_b.transpose() * (rt.T() * u.tail<3>());
+  V6 Ainv_u;
+  Ainv_u << c.ws_R_b.transpose() * u.head<3>() + r.cross(b_u_w), b_u_w;
+  const V6 wrench = llt_L.solve(Ainv_u - J_S * Binv_gamma_0);
   const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
   write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
   return 0;

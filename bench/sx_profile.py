@@ -15,6 +15,7 @@ import casadi as ca
 
 from hicgen.symbolic import hic_law, null_space, operational_space
 from hicgen.symbolic.derivation import HIC_INPUTS, Derivation, _symbols
+from hicgen.symbolic.primitives import Primitives
 
 _OPS = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_") and isinstance(getattr(ca, k), int)}
 _NOT_OPS = {"input", "output", "const", "parameter"}
@@ -26,8 +27,11 @@ def op_mix(f: ca.Function) -> Counter:
     return Counter({k: v for k, v in c.items() if k not in _NOT_OPS})
 
 
-def hic_blocks(cfg, primitives_dir) -> dict:
+def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
+    """source: the primitives the law is built from, "chain" (the default when exported) or "pinocchio"."""
     d = Derivation(cfg, primitives_dir, cse=True)
+    if source is not None:
+        d.prims = Primitives(cfg, primitives_dir, source=source)
     p, fr = d.prims, cfg.frames
     i = _symbols(HIC_INPUTS, d.n)
     q, qd = i["q"], i["qd"]
@@ -85,6 +89,7 @@ def hic_blocks(cfg, primitives_dir) -> dict:
     full = op_mix(d.hic_tau())
     rows.append(dict(block="(correction: intermediates exposed for this profile only)", sx_ops=sum(full.values()) - prev,
                      transcendental=0, divisions=0))
-    return dict(blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
+    return dict(source=p.source, blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
+                n_instructions=d.hic_tau().n_instructions(),
                 generated_hic_tau_op_mix=dict(full.most_common()),
                 note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded")

@@ -2,19 +2,19 @@
 # Headers and libraries come from the pin, cmeel-* and casadi wheels in the venv. The paths are
 # recursive variables: they are read when the rule runs, after the venv exists (fresh clone).
 #
-# Four translation units (export.cpp: model loading and output; export_inertia.cpp: CRBA, M^-1;
-# export_bias.cpp: RNEA, gravity; export_frames.cpp: frame kinematics), compiled EXPORTER_JOBS at
-# a time by a sub-make, at -O0: the exporter runs once per robot (~0.3 s), its compile is what
-# costs. Measured variants (-O0/-O1, 1 or 4 TUs, joint collection, precompiled header): bench/README.md.
+# The four sources (export.cpp: model loading, snapping, output; export_inertia.cpp: CRBA, M^-1;
+# export_bias.cpp: RNEA, gravity; export_frames.cpp: frame kinematics) are compiled as ONE
+# translation unit at -O0, with Pinocchio instantiated for the 8 revolute/prismatic joint types
+# only (exporter.hpp): 36 s of CPU and 1.9 GB where the one-unit -O1 exporter with Pinocchio's
+# 25-joint collection took 115 s and 4.2 GB. Four units built in parallel instantiate the model and
+# data templates four times (70 s of CPU): slower on a loaded 2-core machine, and no faster on a
+# quiet one. The exporter runs once per robot (~0.05 s at -O0). Variants: bench/exporter_build.py.
 SITE       = $(shell $(PY) -c "import sysconfig;print(sysconfig.get_paths()['purelib'])" 2>/dev/null)
 CMEEL      = $(SITE)/cmeel.prefix
 CASADI     = $(SITE)/casadi
 EXPORTER  := build/exporter/hicgen-export
 EXPORTER_DIR  := hicgen/exporter
 EXPORTER_SRCS := $(addprefix $(EXPORTER_DIR)/,export.cpp export_inertia.cpp export_bias.cpp export_frames.cpp)
-EXPORTER_OBJDIR := build/exporter/obj
-EXPORTER_OBJS = $(patsubst $(EXPORTER_DIR)/%.cpp,$(EXPORTER_OBJDIR)/%.o,$(EXPORTER_SRCS))
-EXPORTER_JOBS ?= 2
 EXPORTER_OPT  ?= -O0
 EXPORTER_CXXFLAGS = -std=c++17 $(EXPORTER_OPT) -w \
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
@@ -29,17 +29,7 @@ EXPORTER_LDFLAGS = -L$(CMEEL)/lib -L$(CASADI) \
 
 $(EXPORTER): $(EXPORTER_SRCS) $(EXPORTER_DIR)/exporter.hpp $(EXPORTER_DIR)/build.mk | $(VENV_STAMP)
 	@mkdir -p $(dir $@)
-	@echo "building the Pinocchio<casadi::SX> exporter (once): 4 C++ units, $(EXPORTER_JOBS) at a time, ~1-2 min, ~1.4 GB RAM each"
-	@$(MAKE) --no-print-directory -j$(EXPORTER_JOBS) -f $(EXPORTER_DIR)/build.mk PY=$(PY) \
-	  EXPORTER_OBJDIR=$(EXPORTER_OBJDIR) EXPORTER_OPT="$(EXPORTER_OPT)" exporter-objects
-	@echo "  [exporter] link $@"
-	@$(CXX) -o $@.tmp $(EXPORTER_OBJS) $(EXPORTER_LDFLAGS) && mv $@.tmp $@
-
-.PHONY: exporter-objects
-exporter-objects: $(EXPORTER_OBJS)
-
-$(EXPORTER_OBJDIR)/%.o: $(EXPORTER_DIR)/%.cpp $(EXPORTER_DIR)/exporter.hpp $(EXPORTER_DIR)/build.mk
-	@mkdir -p $(dir $@)
-	@echo "  [exporter] compiling $(notdir $<) ..."
-	@t0=$$(date +%s); $(CXX) $(EXPORTER_CXXFLAGS) -c -o $@.tmp $< && mv $@.tmp $@ && \
-	  echo "  [exporter] $(notdir $<) done in $$(( $$(date +%s) - t0 )) s"
+	@printf '#include "%s"\n' $(abspath $(EXPORTER_SRCS)) > $@.unity.cpp
+	@echo "  [exporter] compiling $(notdir $(EXPORTER_SRCS)) as one C++ unit (once; ~40 s, ~2 GB RAM) ..."
+	@t0=$$(date +%s); $(CXX) $(EXPORTER_CXXFLAGS) -o $@.tmp $@.unity.cpp $(EXPORTER_LDFLAGS) && mv $@.tmp $@ && \
+	  rm -f $@.unity.cpp && echo "  [exporter] built $@ in $$(( $$(date +%s) - t0 )) s"

@@ -6,6 +6,8 @@ import math
 
 import casadi as ca
 
+from hicgen.symbolic.linalg import reciprocal
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -44,18 +46,17 @@ class RateMap:
         recomputed from the angles: sin psi = R10 / cos theta, cos psi = R00 / cos theta,
         sin theta = -R20 (four transcendental calls fewer; 0 / tiny = 0 at the exact singularity)."""
         Phi, cos_theta = zyx_from_R(R)
-        den = cos_theta + 1e-300  # = max(cos_theta, 1e-300) for cos_theta >= 0 (a sqrt) above 1e-284
-        return Phi, cos_theta, cls(Phi, cos_theta, cos_min, (R[1, 0] / den, R[0, 0] / den, -R[2, 0]))
+        inv_den = reciprocal(cos_theta + 1e-300)  # max(cos_theta, 1e-300) for cos_theta >= 0 (a sqrt) above 1e-284
+        return Phi, cos_theta, cls(Phi, cos_theta, cos_min, (R[1, 0] * inv_den, R[0, 0] * inv_den, -R[2, 0]))
 
     def T(self):
         sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar
         return ca.vertcat(ca.horzcat(0, -sp, cp * ct), ca.horzcat(0, cp, sp * ct), ca.horzcat(1, 0, -st))
 
     def T_inv(self):
-        sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar
-        return ca.vertcat(
-            ca.horzcat(cp * st / ct, sp * st / ct, 1), ca.horzcat(-sp, cp, 0), ca.horzcat(cp / ct, sp / ct, 0)
-        )
+        sp, cp, st = self.s_psi, self.c_psi, self.s_theta
+        cp_ct, sp_ct = cp * reciprocal(self.c_bar), sp * reciprocal(self.c_bar)
+        return ca.vertcat(ca.horzcat(cp_ct * st, sp_ct * st, 1), ca.horzcat(-sp, cp, 0), ca.horzcat(cp_ct, sp_ct, 0))
 
     def T_dot(self, Phi_dot):
         sp, cp, st, ct = self.s_psi, self.c_psi, self.s_theta, self.c_bar

@@ -5,6 +5,13 @@ from __future__ import annotations
 import casadi as ca
 
 
+def reciprocal(x):
+    """1/x as 2/(2x), which is 1/x bit for bit (2x is exact) but which casadi does not fold into
+    the products it multiplies: it rewrites y * (1/x) as y / x, a division per product (divsd has ~4x
+    the throughput cost of mulsd). One division per pivot, products after it."""
+    return 2.0 / (2.0 * x)
+
+
 def ldl(A):
     """Unpivoted LDL^T of a symmetric positive definite A: returns (L unit lower, d pivots)."""
     n = A.size1()
@@ -12,7 +19,7 @@ def ldl(A):
     d = [None] * n
     for j in range(n):
         d[j] = A[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
-        inv_d = 1 / d[j]  # one division per column, products below
+        inv_d = reciprocal(d[j])  # one division per column, products below
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) * inv_d
     return L, d
@@ -28,7 +35,7 @@ def ldl_solve(L, d, B):
             y[i] = B[i, c] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
         x = [None] * n
         for i in reversed(range(n)):
-            x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+            x[i] = y[i] * reciprocal(d[i]) - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
         cols.append(ca.vertcat(*x))
     return ca.horzcat(*cols)
 
@@ -47,7 +54,7 @@ def ldl_forward(L, B):
 
 def scale_rows(Y, d):
     """diag(d)^-1 Y: one reciprocal per row, then products."""
-    inv = [1 / d[k] for k in range(len(d))]
+    inv = [reciprocal(d[k]) for k in range(len(d))]
     return ca.vertcat(*[Y[k, :] * inv[k] for k in range(len(d))])
 
 
