@@ -62,7 +62,7 @@ def functions(cfg, primitives_dir):
                       i["c"], i["K_f"], i["B_f"])
     b_p_E, _ = p.pose(fr.end_effector, q)
     gamma_0, _ = null_space.gamma_0(p, fr, q, qd, b_p_E, i["null_gains"], i["cos_min"])
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Wf.T @ ldl_forward(L_Bf, gamma_0)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Wf.T @ ldl_forward(L_Bf, hic_law.tip_first(gamma_0))
     tau = d._h(q, qd, arm=True) + gamma_0 + J_S.T @ (i["w_S"] + ldl_solve(Lf, ddf, rhs))
     fast = ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True})
     ins, outs, _ = d.hic_graph()

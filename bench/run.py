@@ -319,7 +319,7 @@ def machine() -> dict:
 def build_time_fn() -> Path:
     exe, src = BUILD / "time_fn", BENCH / "time_fn.c"
     if not exe.exists() or exe.stat().st_mtime < src.stat().st_mtime:
-        subprocess.run(["gcc", "-std=gnu11", "-O2", "-Wall", "-Wextra", "-o", str(exe), str(src), "-ldl"], check=True)
+        subprocess.run(["gcc", "-std=gnu11", "-O2", "-Wall", "-Wextra", "-o", str(exe), str(src), "-ldl", "-lm"], check=True)
     return exe
 
 
@@ -356,12 +356,12 @@ def adversarial_classes(ref: ReferenceLaw, model, cfg, hic: list[dict], rng, K: 
         r = ref.hic_tau(**kw)
         if r["cos_theta"] < 0.2 * float(cfg.controller["cos_min"][0]) and len(tilted) < K:
             tilted.append(kw)
-        if r["pivot_min"] < 1e-9 and len(low_pivot) < K:
+        if r["pivot_min"] < float(cfg.controller["pivot_min"][0]) and len(low_pivot) < K:
             low_pivot.append(kw)
     if tilted:
         out["Euler singular: cos theta < cos_min / 5"] = tilted
     if low_pivot:
-        out["near-singular Lambda_S: LDL pivot < 1e-9"] = low_pivot
+        out["near-singular Lambda_S: LDL pivot < pivot_min (runtime: damped law)"] = low_pivot
     return out
 
 

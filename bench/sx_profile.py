@@ -63,15 +63,15 @@ def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
     blocks.append(("LDL^T of B (7x7)", [ca.vertcat(*[L_B[r][c] for r in range(d.n) for c in range(r)]), ca.vertcat(*d_B)]))
     from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
 
-    Y = ldl_forward(L_B, J_S.T)
-    blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))
+    Y = ldl_forward(L_B, hic_law.tip_first(J_S.T))
+    blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))  # P J_S^T: tip joint first
     W = scale_rows(Y, d_B)
     Lsi = symmetric_product(Y, W) + i["mu"] * ca.SX.eye(6)
     blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y + mu I (upper triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
     L, dd = ldl(Lsi)
     blocks.append(("LDL^T of Lambda_S^-1 (6x6) + pivot_min", [ca.vertcat(*[L[r][c] for r in range(6) for c in range(r)]),
                                                              min_of(dd)]))
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, gamma_0)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0))
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))

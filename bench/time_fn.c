@@ -12,6 +12,7 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,9 +48,9 @@ static void *need(void *h, const char *fn, const char *suffix) {
   return p;
 }
 
-static long long nnz(const long long *sp) { /* casadi compressed column storage: nrow, ncol, colind[ncol+1], row */
-  return sp[2 + sp[1]];
-}
+/* casadi's compressed column storage: nrow, ncol, colind[ncol + 1], row[nnz]; or nrow, ncol, 1 for a
+ * dense matrix (colind[0] is 0 otherwise) */
+static long long nnz(const long long *sp) { return sp[2] == 1 ? sp[0] * sp[1] : sp[2 + sp[1]]; }
 
 int main(int argc, char **argv) {
   int ng = (argc - 4) / 5, g, b, k, i;
@@ -127,8 +128,10 @@ int main(int argc, char **argv) {
   if (!f) { perror(argv[1]); return 2; }
   fprintf(f, "{\n");
   for (g = 0; g < ng; ++g) {
-    fprintf(f, "  \"%s\": {\"states\": %d, \"first_output_of_state_0\": %.17g, \"ns_per_call\": [", G[g].name, G[g].K,
-            G[g].first);
+    fprintf(f, "  \"%s\": {\"states\": %d, \"first_output_of_state_0\": ", G[g].name, G[g].K);
+    if (isfinite(G[g].first)) fprintf(f, "%.17g", G[g].first);
+    else fprintf(f, "\"%g\"", G[g].first); /* nan / inf: not JSON numbers */
+    fprintf(f, ", \"ns_per_call\": [");
     for (b = 0; b < B; ++b) fprintf(f, "%s%.3f", b ? ", " : "", G[g].ns[b]);
     fprintf(f, "]}%s\n", g + 1 < ng ? "," : "");
   }

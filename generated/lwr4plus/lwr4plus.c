@@ -128,16 +128,16 @@ static uint32_t check_params(const lwr4plus_params *p) {
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 195)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 195)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 195)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 16 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 195)
+      sz_iw > 1 || sz_w > 205)
     return HICGEN_WORK_SIZE;
   return 0;
 }

@@ -92,7 +92,7 @@ typedef struct {
   const casadi_real *arg[16];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[195];
+  casadi_real w[205];
 } lwr4plus_controller;
 
 void lwr4plus_default_params(lwr4plus_params *p);

@@ -303,13 +303,16 @@ class Chain:
 
     def jacobian(self, name: str):
         """J (6 x n) of a frame, LOCAL_WORLD_ALIGNED, rows [v; w]."""
-        i, _, _ = self._frame(name)
+        i, _, pf = self._frame(name)
         p_F, _ = self.pose(name)
         J = ca.SX.zeros(6, self.n)
         for j in range(1, i + 1):
-            z = matvec(self.oR[j], ca.SX(self.joints[j].axis))
+            axis = self.joints[j].axis
+            z = matvec(self.oR[j], ca.SX(axis))
             if self.joints[j].kind == "R":
-                J[0:3, j - 1] = cross(z, p_F - self.op[j])
+                # z x (p_F - p_j); for the frame's own joint p_F - p_j = oR_j pf, so the product is oR_j (axis x pf):
+                # a constant cross product, exactly 0 for a frame on the joint's axis (a flange, an F/T sensor)
+                J[0:3, j - 1] = matvec(self.oR[j], ca.SX(np.cross(axis, pf))) if j == i else cross(z, p_F - self.op[j])
                 J[3:6, j - 1] = z
             else:
                 J[0:3, j - 1] = z

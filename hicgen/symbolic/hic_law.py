@@ -17,15 +17,22 @@ def a_cmd(x, xd, ws_F, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f):
     return ca.vertcat((1 - s) * a_pos[0:3] + s * a_force, a_pos[3:6])
 
 
+def tip_first(x):
+    """The rows (joints) of x in the factor's order, the tip joint first: P x with P the reversal (P = P^T = P^-1)."""
+    return x[list(reversed(range(x.size1()))), :]
+
+
 def joint_space_factor(B):
-    """LDL^T of the joint-space inertia B (SPD): used for B^-1 J_S^T and B^-1 gamma_0."""
-    return ldl(B)
+    """LDL^T (L_B, d_B) of P B P^T, the joint-space inertia with the joints eliminated tip first: the tip
+    joint's column of J_S is the sparsest (no linear part when S is on its axis, a flange or F/T sensor),
+    so the forward substitutions and the Gram product below skip its zeros. B^-1 x = P (P B P^T)^-1 P x."""
+    return ldl(tip_first(tip_first(B).T).T)
 
 
 def lambda_S_factor(b_J_S, B_factor, mu):
-    """Y = L_B^-1 J_S^T, W = D_B^-1 Y and the LDL^T (L, d) of Lambda_S^-1 = Y^T W + mu I = J_S B^-1 J_S^T + mu I."""
+    """Y = L_B^-1 P J_S^T, W = D_B^-1 Y and the LDL^T (L, d) of Lambda_S^-1 = Y^T W + mu I = J_S B^-1 J_S^T + mu I."""
     L_B, d_B = B_factor
-    Y = ldl_forward(L_B, b_J_S.T)                                # L_B^-1 J_S^T (n x 6)
+    Y = ldl_forward(L_B, tip_first(b_J_S.T))                     # L_B^-1 P J_S^T (n x 6)
     W = scale_rows(Y, d_B)                                       # D_B^-1 L_B^-1 J_S^T
     L, d = ldl(symmetric_product(Y, W) + mu * ca.SX.eye(6))
     return Y, W, L, d
@@ -36,10 +43,10 @@ def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
 
     With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (+ mu I); one 6x6 LDL^T
     serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) - J_S B^-1 gamma_0)).
-    With B = L_B D_B L_B^T and Y = L_B^-1 J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle once) and
-    J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
+    With P B P^T = L_B D_B L_B^T and Y = L_B^-1 P J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle once)
+    and J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 P gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
     _, W, L, d = lambda_S_factor(b_J_S, B_factor, mu)
-    JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], gamma_0)
+    JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], tip_first(gamma_0))
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, d, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)
@@ -50,6 +57,6 @@ def inner_loop_blocks(b_J_S, B_factor, op, mu):
     for inspection only (the law never forms them)."""
     _, _, L, d = lambda_S_factor(b_J_S, B_factor, mu)
     Lambda_A = ldl_solve(L, d, op.A_inv)
-    Binv_JT = ldl_solve(*B_factor, b_J_S.T)                        # B^-1 J_S^T
+    Binv_JT = tip_first(ldl_solve(*B_factor, tip_first(b_J_S.T)))  # B^-1 J_S^T
     Jbar_S_T = ldl_solve(L, d, Binv_JT.T)                          # Lambda_S J_S B^-1
     return dict(Lambda_A=Lambda_A, null_projector=ca.SX.eye(b_J_S.size2()) - b_J_S.T @ Jbar_S_T)
