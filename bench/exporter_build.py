@@ -183,7 +183,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/bench/exporter_build.json")
     ap.add_argument("--only", nargs="*", help="variant names (substring match)")
+    ap.add_argument("--table", action="store_true", help="only print the table of the recorded json (and update the README)")
     args = ap.parse_args(argv)
+    if args.table:
+        recorded = json.loads((ROOT / args.out).read_text())
+        print(table(recorded))
+        update_readme(ROOT / "bench" / "README.md", table(recorded))
+        return 0
     names = [n for n in VARIANTS if not args.only or any(o in n for o in args.only)]
     if DEFAULT not in names:
         names.append(DEFAULT)
@@ -204,7 +210,17 @@ def main(argv=None) -> int:
     old.update(res)
     out.write_text(json.dumps(old, indent=2) + "\n")
     print(table(old))
+    update_readme(ROOT / "bench" / "README.md", table(old))
     return 0
+
+
+def update_readme(path: Path, table_md: str) -> None:
+    """The table between the exporter-build markers of bench/README.md."""
+    begin, end = "<!-- exporter-build:begin -->", "<!-- exporter-build:end -->"
+    text = path.read_text()
+    if begin in text and end in text:
+        text = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: f"{begin}\n{table_md}{end}", text, flags=re.S)
+        path.write_text(text)
 
 
 def table(res: dict) -> str:

@@ -109,7 +109,7 @@ def table(r: dict) -> str:
               + "; ".join(f"generated {label} = **{r['speedup_vs_pinocchio_cpp_by_flags'][label]:.2f}x** [{sp[f'{b}/gen_{label}']:.2f}x]"
                           for label in flags)
               + f"; literal / generated O2 = {r['speedup_vs_pinocchio_cpp_literal']:.2f}x [{sp['pin_literal/gen_O2']:.2f}x]. "
-              f"Approach: rnea / generated = {r['approach']['speedup_vs_pinocchio_rnea']:.2f}x, "
+              + f"Approach: rnea / generated = {r['approach']['speedup_vs_pinocchio_rnea']:.2f}x, "
               f"crba + rnea / generated = {r['approach']['speedup_vs_pinocchio_crba_rnea']:.2f}x.", ""]
 
     rd = d["generated_vs_python_reference"]
@@ -144,7 +144,7 @@ def table(r: dict) -> str:
           "", "x86 instructions per HIC call (callgrind): " + ", ".join(
               f"{k} {v:.0f}" if v else f"{k} n/a" for k, v in ir.items()) + ".", ""]
 
-    L += _adversarial(r) + _multirate(r)
+    L += _levers(r) + _adversarial(r) + _multirate(r)
 
     cc = r["gcc_compile_s"]
     gt = r["make_generate"]
@@ -194,6 +194,23 @@ def table(r: dict) -> str:
     return "\n".join(L) + "\n"
 
 
+def _levers(r) -> list[str]:
+    lev = r.get("levers")
+    if not lev:
+        return []
+    L = ["Issue 11's levers, each on top of the previous ones (hic_tau rebuilt with bench/levers.py, compiled -O2, "
+         "64 bench states, 200 interleaved rounds; deviation of tau from the Python reference where cond(Λ_S) <= 1e6):", "",
+         _row(["law", "SX ops", "SX instructions", "x86 instr. per call", "ns per call", "vs previous", "max rel dev"]),
+         _row(["---"] * 7)]
+    prev = None
+    for v in lev:
+        ir = v["callgrind_instructions"]
+        L.append(_row([v["lever"], v["sx_ops"], v["sx_instructions"], f"{ir:.0f}" if ir else "-", f"{v['median_ns']:.0f}",
+                       "-" if prev is None else f"{v['median_ns'] / prev - 1:+.1%}", f"{v['max_rel_dev_cond_le_1e6']:.1e}"]))
+        prev = v["median_ns"]
+    return L + [""]
+
+
 def _adversarial(r) -> list[str]:
     adv = r.get("adversarial")
     if not adv:
@@ -229,20 +246,24 @@ def _multirate(r) -> list[str]:
 
 def _profile(r) -> list[str]:
     p, q = r["sx_profile"], r.get("sx_profile_pinocchio_primitives")
+    before = BEFORE if r["robot"] == "lwr4plus" else None  # the recorded profile is the LWR4+'s
     ns_per_op = r["generated_ns_per_step"] / p["total_ops"]
     L = [f"SX profile of hic_tau, block by block: operations added by each block once every earlier one is shared "
-         f"(est. µs = share of the measured O2 time). Before = {BEFORE['commit']} ({BEFORE['date']} run: Pinocchio "
-         f"primitives, atan2(sin, cos) wraps, fmin/fmax calls, divisions); now with the Pinocchio primitives, and now with "
-         f"the chain primitives (the generated law):", "",
-         _row(["block", f"before ({BEFORE['commit']})"] + (["now, Pinocchio primitives"] if q else [])
+         f"(est. µs = share of the measured O2 time). "
+         + (f"Before = {BEFORE['commit']} ({BEFORE['date']} run: Pinocchio primitives, atan2(sin, cos) wraps, fmin/fmax "
+            f"calls, divisions); " if before else "")
+         + "now with the Pinocchio primitives, and now with the chain primitives (the generated law):", "",
+         _row(["block"] + ([f"before ({BEFORE['commit']})"] if before else []) + (["now, Pinocchio primitives"] if q else [])
               + ["now (chain)", "share", "est. µs", "sin/cos/atan2/sqrt", "div"]),
-         _row(["---"] * (7 + bool(q)))]
+         _row(["---"] * (6 + bool(q) + bool(before)))]
     qb = {b["block"]: b["sx_ops"] for b in q["blocks"]} if q else {}
     for b in p["blocks"]:
-        L.append(_row([b["block"], BEFORE["blocks"].get(b["block"], "-")] + ([qb.get(b["block"], "-")] if q else [])
+        L.append(_row([b["block"]] + ([BEFORE["blocks"].get(b["block"], "-")] if before else [])
+                      + ([qb.get(b["block"], "-")] if q else [])
                       + [b["sx_ops"], f"{100 * b['sx_ops'] / p['total_ops']:.1f}%", f"{b['sx_ops'] * ns_per_op / 1000:.3f}",
                          b["transcendental"], b["divisions"]]))
-    L.append(_row(["**total operations**", BEFORE["total_ops"]] + ([q["total_ops"]] if q else []) + [p["total_ops"], "", "", "", ""]))
+    L.append(_row(["**total operations**"] + ([BEFORE["total_ops"]] if before else []) + ([q["total_ops"]] if q else [])
+                  + [p["total_ops"], "", "", "", ""]))
     L += ["", "Op mix (chain): " + ", ".join(f"{k} {v}" for k, v in p["generated_hic_tau_op_mix"].items()) + ".", ""]
     return L
 

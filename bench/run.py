@@ -84,22 +84,26 @@ def exporter_flags() -> tuple[list[str], list[str]]:
     return out[0].split(), out[1].split()
 
 
-def pin_baseline_cmd(out: Path) -> list[str]:
-    """The exporter's recipe with -O3 -DNDEBUG, shared, and without casadi (double scalar only)."""
+def pin_baseline_cmd(out: Path, march: tuple[str, ...] = ()) -> list[str]:
+    """The exporter's recipe with -O3 -DNDEBUG (+ march), shared, and without casadi (double scalar only)."""
     cxx, ld = exporter_flags()
     cxx = [("-O3" if f.startswith("-O") else f) for f in cxx if "casadi" not in f]
     ld = [f for f in ld if "casadi" not in f]
-    return ["g++", *cxx, "-DNDEBUG", "-fPIC", "-shared", "-o", str(out), str(BENCH / "pinocchio_baseline.cpp"), *ld]
+    return ["g++", *cxx, *march, "-DNDEBUG", "-fPIC", "-shared", "-o", str(out), str(BENCH / "pinocchio_baseline.cpp"), *ld]
 
 
-def build_pin_baseline() -> tuple[Path, float | None]:
-    """build/bench/libpinbaseline.so, rebuilt only when the source or the command changed."""
-    so, stamp = BUILD / "libpinbaseline.so", BUILD / "libpinbaseline.cmd"
-    cmd = pin_baseline_cmd(Path(str(so) + ".tmp"))
+def build_pin_baseline(march: tuple[str, ...] = ()) -> tuple[Path, float | None]:
+    """build/bench/libpinbaseline[_<march>].so, rebuilt only when the source or the command changed."""
+    tag = "".join("_" + m.split("=")[-1] for m in march if m.startswith("-march"))
+    so, stamp = BUILD / f"libpinbaseline{tag}.so", BUILD / f"libpinbaseline{tag}.cmd"
+    cmd = pin_baseline_cmd(Path(str(so) + ".tmp"), march)
     src = BENCH / "pinocchio_baseline.cpp"
     if so.exists() and stamp.exists() and stamp.read_text() == " ".join(cmd) and so.stat().st_mtime >= src.stat().st_mtime:
         return so, None
-    log("compiling the Pinocchio C++ baselines (-O3; once, ~2-3 min, ~3 GB RAM)")
+    while subprocess.run(["pgrep", "-x", "cc1plus"], capture_output=True).returncode == 0:
+        log("a C++ compile is running on this machine; waiting (never two heavy compiles at once)")
+        time.sleep(10)
+    log(f"compiling the Pinocchio C++ baselines (-O3 {' '.join(march)}; once, ~2-3 min, ~3 GB RAM)")
     dt = timed(cmd)
     os.replace(str(so) + ".tmp", so)
     stamp.write_text(" ".join(cmd))
@@ -427,7 +431,7 @@ def path_law_states(rt_rows: np.ndarray, kw0: dict, n: int, dt: float = 1e-3, co
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="hicgen/robots/lwr4plus/robot.toml")
-    ap.add_argument("--out", default=None, help="default out/bench/<robot>")
+    ap.add_argument("--out", default="out/bench", help="results go to OUT/<robot>/")
     ap.add_argument("--gen", default=None, help="generated folder (default generated/<robot>, else build/<robot>/generated)")
     ap.add_argument("--skip-cold", action="store_true", help="skip the cold `make generate` (exporter compile)")
     ap.add_argument("--states", type=int, default=256, help="random law states (the harness rotates through them)")
@@ -441,12 +445,11 @@ def main(argv=None) -> int:
     BUILD.mkdir(parents=True, exist_ok=True)
     cfg = load_robot_config(config)
     model = load_model(cfg)
-    out = Path(args.out) if args.out else ROOT / "out" / "bench" / cfg.name
-    out = out if out.is_absolute() else ROOT / out
+    out = (Path(args.out) if Path(args.out).is_absolute() else ROOT / args.out) / cfg.name
     out.mkdir(parents=True, exist_ok=True)
     prims = ROOT / "build" / cfg.name / "primitives"
     gen = Path(args.gen) if args.gen else ROOT / "generated" / cfg.name
-    if not args.gen and not (gen / "manifest.json").is_file():
+    if not args.gen and not (gen / "manifest.json").is_file():  # a robot that is not shipped: generated here, each run
         from hicgen.codegen.generate import generate
 
         gen = ROOT / "build" / cfg.name / "generated"
@@ -541,6 +544,10 @@ def main(argv=None) -> int:
                             adversarial_classes(ref, model, cfg, hic, rng), batches=200, calls=32)
     log("multi-rate option (B and the Lambda_S factorization every k steps)")
     mr = multirate_bench(cfg, prims, time_fn, path_law_states(rt_rows, hic[0], cfg.n), batches=200, calls=64)
+    log("issue 11's levers one at a time (SX ops, callgrind, ns, deviation)")
+    import levers
+
+    lev = levers.measure(cfg, prims, ref, hic[:64], HIC_KEYS, time_fn, BUILD / cfg.name / "levers")
 
     # Python side, interleaved
     log("timing Python-side candidates")
@@ -631,6 +638,7 @@ def main(argv=None) -> int:
         sx_profile_pinocchio_primitives=prof["pinocchio"],
         adversarial=adv,
         multirate=mr,
+        levers=lev,
         gcc_compile_s=cc,
         pinocchio_baseline_compile_s=pin_compile_s,
         make_generate=gt,

@@ -133,7 +133,9 @@ class LinkInertia:
 
     def about_origin(self):
         """(m, h = m c, I_O upper triangle) as SX: the inertia about the frame origin."""
-        I_O = self.I_c + self.m * (self.c @ self.c * np.eye(3) - np.outer(self.c, self.c))
+        c = [float(x) for x in self.c]
+        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]  # not numpy's dot: its BLAS kernel (summation order) varies by CPU
+        I_O = self.I_c + self.m * (cc * np.eye(3) - np.outer(self.c, self.c))
         return _Composite(ca.SX(self.m), ca.SX(self.m * self.c),
                           {(i, j): ca.SX(I_O[i, j]) for i in range(3) for j in range(i, 3)})
 

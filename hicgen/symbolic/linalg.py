@@ -6,7 +6,7 @@ import casadi as ca
 
 
 def reciprocal(x):
-    """1/x as 2/(2x), which is 1/x bit for bit (2x is exact) but which casadi does not fold into
+    """1/x as 2/(2x), which is 1/x bit for bit (2x is exact for |x| < 8.9e307) but which casadi does not fold into
     the products it multiplies: it rewrites y * (1/x) as y / x, a division per product (divsd has ~4x
     the throughput cost of mulsd). One division per pivot, products after it."""
     return 2.0 / (2.0 * x)
