@@ -15,6 +15,7 @@ import casadi as ca
 
 from hicgen.symbolic import hic_law, null_space, operational_space
 from hicgen.symbolic.derivation import HIC_INPUTS, Derivation, _symbols
+from hicgen.symbolic.primitives import Primitives
 
 _OPS = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_") and isinstance(getattr(ca, k), int)}
 _NOT_OPS = {"input", "output", "const", "parameter"}
@@ -26,8 +27,11 @@ def op_mix(f: ca.Function) -> Counter:
     return Counter({k: v for k, v in c.items() if k not in _NOT_OPS})
 
 
-def hic_blocks(cfg, primitives_dir) -> dict:
+def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
+    """source: the primitives the law is built from, "chain" (the default when exported) or "pinocchio"."""
     d = Derivation(cfg, primitives_dir, cse=True)
+    if source is not None:
+        d.prims = Primitives(cfg, primitives_dir, source=source)
     p, fr = d.prims, cfg.frames
     i = _symbols(HIC_INPUTS, d.n)
     q, qd = i["q"], i["qd"]
@@ -59,15 +63,15 @@ def hic_blocks(cfg, primitives_dir) -> dict:
     blocks.append(("LDL^T of B (7x7)", [ca.vertcat(*[L_B[r][c] for r in range(d.n) for c in range(r)]), ca.vertcat(*d_B)]))
     from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
 
-    Y = ldl_forward(L_B, J_S.T)
-    blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))
+    Y = ldl_forward(L_B, hic_law.tip_first(J_S.T))
+    blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))  # P J_S^T: tip joint first
     W = scale_rows(Y, d_B)
     Lsi = symmetric_product(Y, W) + i["mu"] * ca.SX.eye(6)
     blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y + mu I (upper triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
     L, dd = ldl(Lsi)
     blocks.append(("LDL^T of Lambda_S^-1 (6x6) + pivot_min", [ca.vertcat(*[L[r][c] for r in range(6) for c in range(r)]),
                                                              min_of(dd)]))
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, gamma_0)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0))
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))
@@ -85,6 +89,7 @@ def hic_blocks(cfg, primitives_dir) -> dict:
     full = op_mix(d.hic_tau())
     rows.append(dict(block="(correction: intermediates exposed for this profile only)", sx_ops=sum(full.values()) - prev,
                      transcendental=0, divisions=0))
-    return dict(blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
+    return dict(source=p.source, blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
+                n_instructions=d.hic_tau().n_instructions(),
                 generated_hic_tau_op_mix=dict(full.most_common()),
                 note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded")

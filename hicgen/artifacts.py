@@ -29,9 +29,10 @@ PRIMITIVES_FORMAT = 1
 
 
 def exporter_sources_hash() -> str:
+    """The exporter's sources: the C++ (and its build rule) and the chain recursions (Python)."""
     h = hashlib.sha256()
     for p in sorted((PACKAGE / "exporter").iterdir()):
-        if p.suffix in (".cpp", ".hpp", ".h", ".mk"):
+        if p.suffix in (".cpp", ".hpp", ".h", ".mk", ".py"):
             h.update(p.name.encode() + b"\0" + p.read_bytes() + b"\0")
     return h.hexdigest()
 
