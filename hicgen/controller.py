@@ -367,7 +367,8 @@ class Controller:
             self._check_sources()
         self.lib = None
         if backend == "c":
-            so = build_library(self.gen_dir, f"hicgen_{self.prefix}", tuple(opt), build=build)
+            so = build_library(self.gen_dir, f"hicgen_{self.prefix}", tuple(opt), build=build,
+                               log=lambda msg: print(f"[hicgen] {msg} (once per content key)", flush=True))
             self.lib = ct.CDLL(str(so))
             self.provenance["library"] = str(so)
             self._check_library()
