@@ -17,7 +17,6 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
-import numpy as np
 import pinocchio as pin
 
 from hicgen.config import ConfigError
@@ -48,9 +47,6 @@ def primitives_key(robot) -> str:
 
 def ensure_primitives(robot, exporter: Path, build: Path | None = None, log=print) -> tuple[Path, str]:
     """The primitives of `robot`, exported once per content key and reused after: (folder, key)."""
-    if not np.allclose(robot.gravity_b, (0.0, 0.0, -9.81), rtol=0, atol=1e-12):
-        raise ConfigError(f"{robot.cfg.path}: field 'robot.mount.rpy' tilts gravity in the base; this exporter "
-                          f"build exports g(q) for gravity along -z of the base only")
     key = primitives_key(robot)
     out = Path(build or BUILD) / "primitives" / key
     stamp = out / "key.json"

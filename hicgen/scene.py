@@ -249,6 +249,9 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcom
                 body.gravcomp = 1.0
     spec.modelname = f"{cfg.name}_twin"
     spec.option.timestep = scene.timestep
+    from hicgen.robot import Robot
+
+    spec.option.gravity = [float(g) for g in Robot.of(cfg).gravity_b]  # the scene is built in base axes
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{scene.integrator.upper()}")
     spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{scene.cone.upper()}")
     spec.option.impratio = scene.impratio

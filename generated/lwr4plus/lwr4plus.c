@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "1062bb0a70fe4de73bf0dd13fb565983"; }
+const char *lwr4plus_build_id(void) { return "926ba1930a2ae1b24d115a1db5ebd5e4"; }

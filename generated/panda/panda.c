@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "793c8fb623dce5b0f55ffd34f3a76531"; }
+const char *panda_build_id(void) { return "68d3ae9d5db980f528bf67cb2ac9ef27"; }

@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "ca57654200421e10a5d9735f9e69e39b"; }
+const char *ur5_build_id(void) { return "436296b525a88ded634d8a869faea744"; }

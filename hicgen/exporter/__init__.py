@@ -77,8 +77,8 @@ def export_primitives(robot, outdir: Path, exporter: Path) -> list[Path]:
 def _export_chain(urdf: Path, arm: Path, outdir: Path, frames, robot) -> None:
     """chain_<name>.casadi of the whole robot and chain_<name>_arm.casadi of the arm up to S."""
     try:
-        fs = chain.chain_functions(urdf, frames)
-        fs += [f for f in chain.chain_functions(arm, (), suffix="_arm", with_frames=False)
+        fs = chain.chain_functions(urdf, frames, gravity=robot.gravity_b)
+        fs += [f for f in chain.chain_functions(arm, (), suffix="_arm", with_frames=False, gravity=robot.gravity_b)
                if f.name()[len(chain.PREFIX):-len("_arm")] in CHAIN_ARM_PRIMITIVES]
     except ValueError as exc:
         raise ConfigError(f"{robot.cfg.path}: {exc}") from None
@@ -87,7 +87,8 @@ def _export_chain(urdf: Path, arm: Path, outdir: Path, frames, robot) -> None:
 
 
 def _run(exporter: Path, urdf: Path, outdir: Path, frames, robot) -> None:
-    proc = subprocess.run([str(exporter), str(urdf), str(outdir), *frames], capture_output=True, text=True)
+    gravity = "--gravity=" + ",".join(repr(float(g)) for g in robot.gravity_b)  # the mount's, base axes
+    proc = subprocess.run([str(exporter), gravity, str(urdf), str(outdir), *frames], capture_output=True, text=True)
     if proc.returncode != 0:
         msg = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit code {proc.returncode}"
         raise ConfigError(f"{robot.cfg.urdf} (imported by {robot.cfg.path.name}): exporter failed: {msg}")

@@ -334,13 +334,17 @@ class Chain:
 
 
 # ------------------------------------------------------------------ export
-def chain_functions(urdf: Path, frames, suffix: str = "", with_frames: bool = True) -> list[ca.Function]:
-    """The primitives of export.cpp (but Minv) from the chain recursions, named PREFIX + name + suffix."""
+def chain_functions(urdf: Path, frames, suffix: str = "", with_frames: bool = True,
+                    gravity=None) -> list[ca.Function]:
+    """The primitives of export.cpp (but Minv) from the chain recursions, named PREFIX + name + suffix;
+    gravity: in base axes (default the URDF convention's (0, 0, -9.81))."""
     urdf = Path(urdf)
     try:
         model = pin.buildModelFromUrdf(str(urdf))
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError depending on the failure
         raise ValueError(f"{urdf}: not a valid URDF: {exc}") from None
+    if gravity is not None:
+        model.gravity.linear = np.asarray(gravity, dtype=float)
     n = model.nv
     q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
     ch = Chain(model, q, v, where=str(urdf))

@@ -1,6 +1,6 @@
 // hicgen exporter: Pinocchio templated on casadi::SX -> serialized casadi Functions.
 //
-// usage: hicgen-export URDF OUTDIR FRAME [FRAME ...]
+// usage: hicgen-export [--gravity=gx,gy,gz] URDF OUTDIR FRAME [FRAME ...]
 //
 // Writes into OUTDIR, each through a temporary file renamed into place:
 //   M.casadi            q      -> M(q)          joint-space inertia (CRBA, symmetrized)
@@ -140,15 +140,28 @@ ModelChainD load_model(const std::string &urdf) {
 }  // namespace
 
 int main(int argc, char **argv) {
+  // optional first argument --gravity=gx,gy,gz: gravity in base axes (a wall or ceiling mount)
+  bool have_gravity = false;
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
+  if (argc > 1 && std::string(argv[1]).rfind("--gravity=", 0) == 0) {
+    if (std::sscanf(argv[1] + 10, "%lf,%lf,%lf", &gravity[0], &gravity[1], &gravity[2]) != 3) {
+      std::cerr << "hicgen-export: error: --gravity=gx,gy,gz expected, got " << argv[1] << "\n";
+      return 2;
+    }
+    have_gravity = true;
+    ++argv;
+    --argc;
+  }
   if (argc < 4) {
-    std::cerr << "usage: " << argv[0] << " URDF OUTDIR FRAME [FRAME ...]\n";
+    std::cerr << "usage: " << argv[0] << " [--gravity=gx,gy,gz] URDF OUTDIR FRAME [FRAME ...]\n";
     return 2;
   }
   const std::string urdf = argv[1];
   const std::string outdir = argv[2];
   const std::vector<std::string> frames(argv + 3, argv + argc);
   try {
-    const ModelChainD model_d = load_model(urdf);
+    ModelChainD model_d = load_model(urdf);
+    if (have_gravity) model_d.gravity.linear(gravity);
     for (const auto &name : frames)
       if (!model_d.existFrame(name)) throw BadInput(urdf + ": frame '" + name + "' not found in the model");
 
