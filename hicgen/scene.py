@@ -13,7 +13,8 @@ robot body gets gravcomp = 1.
 Links: a visual capsule (group 1) from each body's origin to each child's origin, and a collision
 capsule along the same segment (group 3, hidden by default) that collides with the table only
 (contype LINK_BIT against the table's conaffinity; no link has a conaffinity, so no self-collision).
-The segment into E stops at the pad's top face: the pad's corner spheres are the hand's bottom.
+The hand's capsules (bodies rigidly attached to E) are clipped to stay above the pad's top face: the
+pad's corner spheres are the hand's bottom.
 
 Scene (SceneParams): a table box whose top face is the ws plane (z_ws up, pose b_p_ws, b_rpy_ws
 from cfg.frames) shifted by the true-plant `table_height_offset`, a thin box object on it held by
@@ -173,9 +174,47 @@ def _body(spec: mujoco.MjSpec, name: str, field: str) -> mujoco.MjsBody:
     return body
 
 
-def _add_links(base: mujoco.MjsBody, scene: SceneParams, ee_name: str, solref: list) -> None:
+def _rigid_with(spec: mujoco.MjSpec, name: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Bodies rigidly attached to body `name` (no joint between them and it: up to the body of the
+    last joint, then down every joint-free branch), each with its pose in that body's frame (R, p)."""
+    def local(b):
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, np.asarray(b.quat, float) / np.linalg.norm(b.quat))
+        return R.reshape(3, 3), np.asarray(b.pos, float)
+
+    root = spec.body(name)
+    while not root.joints and root.parent is not None and root.parent.name != "world":
+        root = root.parent
+    poses, stack = {root.name: (np.eye(3), np.zeros(3))}, [root]
+    while stack:
+        b = stack.pop()
+        R0, p0 = poses[b.name]
+        for c in b.bodies:
+            if not c.joints:
+                R, p = local(c)
+                poses[c.name] = (R0 @ R, p0 + R0 @ p)
+                stack.append(c)
+    R_E, p_E = poses[name]
+    return {k: (R_E.T @ R, R_E.T @ (p - p_E)) for k, (R, p) in poses.items()}
+
+
+def _clip_above(a: np.ndarray, b: np.ndarray, z_min: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The part of segment a-b (E's frame) with z >= z_min, or None if there is none (or a point)."""
+    if a[2] < z_min and b[2] < z_min:
+        return None
+    if a[2] < z_min or b[2] < z_min:
+        lo, hi = (a, b) if a[2] < z_min else (b, a)
+        lo = lo + (z_min - lo[2]) / (hi[2] - lo[2]) * (hi - lo)
+        a, b = (lo, hi) if a[2] < z_min else (hi, lo)
+    return (a, b) if np.linalg.norm(b - a) > 1e-9 else None
+
+
+def _add_links(base: mujoco.MjsBody, scene: SceneParams, solref: list, at_E: dict) -> None:
     """Per body and child: a visual capsule (cylinder into a leaf) origin to origin, and a collision
-    capsule on the same segment; the one into E ends a pad thickness + radius short of E's origin."""
+    capsule on the same segment. The hand's collision capsules (on bodies rigidly attached to E, `at_E`:
+    body -> its pose in E) keep clear of the pad: each segment is clipped to z_E >= pad thickness +
+    radius, so no capsule reaches below the pad's top face (the pad's corner spheres are the hand's
+    bottom; the Panda's hand-to-TCP capsule used to reach 3 cm below E and hit the table on the descent)."""
     r = scene.link_radius
     for child in base.bodies:
         offset = np.array(child.pos)
@@ -185,15 +224,17 @@ def _add_links(base: mujoco.MjsBody, scene: SceneParams, ee_name: str, solref: l
             base.add_geom(name=f"visual_{child.name}", type=kind, size=[r, 0.0, 0.0],
                           fromto=[0.0, 0.0, 0.0, *offset], contype=0, conaffinity=0, group=1,
                           material="link")
-            end = offset
-            if child.name == ee_name:
-                end = offset * (1.0 - (scene.pad_size[2] + r) / length)
-            if child.name != ee_name or length > scene.pad_size[2] + r:
+            seg = (np.zeros(3), offset)
+            if base.name in at_E:  # clip in E's frame, back to the body's frame
+                R, p = at_E[base.name]
+                seg = _clip_above(p, p + R @ offset, scene.pad_size[2] + r)
+                seg = None if seg is None else tuple(R.T @ (x - p) for x in seg)
+            if seg is not None:
                 base.add_geom(name=f"{LINK_COLLISION_PREFIX}{child.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                              size=[r, 0.0, 0.0], fromto=[0.0, 0.0, 0.0, *end], contype=LINK_BIT, conaffinity=0,
+                              size=[r, 0.0, 0.0], fromto=[*seg[0], *seg[1]], contype=LINK_BIT, conaffinity=0,
                               condim=3, friction=[scene.friction_link_table, 0.005, 0.0001], solref=solref,
                               solimp=list(scene.contact_solimp), group=3, rgba=[0.9, 0.2, 0.2, 0.3])
-        _add_links(child, scene, ee_name, solref)
+        _add_links(child, scene, solref, at_E)
 
 
 def _add_looks(spec: mujoco.MjSpec, cfg: RobotConfig, scene: SceneParams, floor_z: float) -> None:
@@ -255,7 +296,8 @@ def build_spec(cfg: RobotConfig, scene: SceneParams | None = None, robot_gravcom
     joints = [j.name for j in spec.joints]  # only the URDF's joints exist at this point
     solref = [scene.contact_timeconst, scene.contact_solref[1]]
 
-    _add_links(_body(spec, cfg.frames.base, "base"), scene, cfg.frames.end_effector, solref)
+    _body(spec, cfg.frames.end_effector, "end_effector")
+    _add_links(_body(spec, cfg.frames.base, "base"), scene, solref, _rigid_with(spec, cfg.frames.end_effector))
 
     world, R = spec.worldbody, b_R_ws(cfg)
     q_ws = quat(R)

@@ -74,7 +74,7 @@
                           <body name="panda_hand" quat="0.92388 0 0 -0.382683" gravcomp="1">
                             <inertial pos="-0.01 0 0.03" quat="0.5 0.5 0.5 0.5" mass="0.73" diaginertia="0.0025 0.0017 0.001"/>
                             <geom name="visual_panda_hand_tcp" size="0.03 0.0517" pos="0 0 0.0517" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" group="1" material="link"/>
-                            <geom name="collision_panda_hand_tcp" size="0.03 0.0517" pos="0 0 0.0517" quat="0 1 0 0" type="capsule" contype="2" conaffinity="0" group="3" friction="0.5" solimp="0.9 0.9" rgba="0.9 0.2 0.2 0.3"/>
+                            <geom name="collision_panda_hand_tcp" size="0.03 0.0342" pos="0 0 0.0342" quat="0 1 0 0" type="capsule" contype="2" conaffinity="0" group="3" friction="0.5" solimp="0.9 0.9" rgba="0.9 0.2 0.2 0.3"/>
                             <geom name="visual_panda_leftfinger" size="0.03 0.0292" pos="0 0 0.0292" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" group="1" material="link"/>
                             <geom name="collision_panda_leftfinger" size="0.03 0.0292" pos="0 0 0.0292" quat="0 1 0 0" type="capsule" contype="2" conaffinity="0" group="3" friction="0.5" solimp="0.9 0.9" rgba="0.9 0.2 0.2 0.3"/>
                             <geom name="visual_panda_rightfinger" size="0.03 0.0292" pos="0 0 0.0292" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" group="1" material="link"/>
