@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hicgen.tasks import guards
+from hicgen.tasks import gain_design, guards
 from hicgen.tasks.blocks import (FORCE_Z, POSITION, AxisMove, Hic, Hold, JointMove, Press, PressRamp, SpeedMove,
                                  from_measured, from_ref, from_ref_pressing, from_ref_z_measured)
 from hicgen.tasks.calibration_poses import choose_calibration_poses
@@ -92,17 +92,24 @@ def set_params(ctx, **changes) -> None:
 
 def approach_phases(setup, p: ContactTaskParams, ws_target, q_near, rng, q_from=None) -> list[Phase]:
     """IK at the hover pose (tool down, the task's yaw), the approach law's quintic from q_from (default
-    q_near) within the joint speed limits, then a HIC hold."""
+    q_near; from elsewhere via q_near) within the joint speed limits, then a HIC hold."""
     R = Rz(setup.geometry.tool_yaw)
     q_f = setup.ik.solve(ws_target, R, q_near, rng)
+    via = []
+    if q_from is not None and not np.allclose(q_from, q_near):
+        # (robots branch) back to q_near (tool down over the target, clear of the table) first: the direct
+        # joint path from a calibration pose can sweep the hand low over the table (Panda, seed 4: E 8.6 mm
+        # above it on the way to a 33 mm hover, a 50 N hit of the pad)
+        T0 = joint_move_time(setup, q_from, q_near, p.approach_time)
+        via, q_from = [Phase("approach via start", JointMove(np.asarray(q_near, float), T0), T0, {"approach"})], None
     T = joint_move_time(setup, q_near if q_from is None else q_from, q_f, p.approach_time)
 
     def note(ctx):
         ctx.results["approach_target"] = dict(position=np.asarray(ws_target, float), attitude=setup.geometry.attitude())
 
-    return [Phase("approach", JointMove(q_f, T), T + p.approach_settle, {"approach"},
-                  on_enter=(note,)),
-            Phase("hic hold", Hic(Hold(from_measured)), p.hic_settle, {"free"})]
+    return via + [Phase("approach", JointMove(q_f, T), T + p.approach_settle, {"approach"},
+                        on_enter=(note,)),
+                  Phase("hic hold", Hic(Hold(from_measured)), p.hic_settle, {"free"})]
 
 
 def retare_phase(p: ContactTaskParams) -> Phase:
@@ -130,9 +137,12 @@ def touch_phases(p: ContactTaskParams, z_surface: float) -> list[Phase]:
     """Descend to touch_clearance above the expected surface, then the guarded touch at touch_speed
     toward touch_overtravel below it until the measured normal force exceeds touch_force; z then goes
     to force control from the measured force (press ramp: the z reference moves to where the position
-    law holds that force, so both laws agree at the switch while the runtime ramps s)."""
+    law holds that force, so both laws agree at the switch while the runtime ramps s). With
+    p.gain_design the identification press of hicgen.tasks.gain_design comes between touch and ramp."""
     z_pre = z_surface + p.touch_clearance
-    contact = guards.force_above(p.touch_force, goto("press ramp"), name="early_contact")
+    identify = gain_design.identification_phases(p, set_params) if p.gain_design else []  # gain design hook
+    contact = guards.force_above(p.touch_force, goto(identify[0].name if identify else "press ramp"),
+                                 name="early_contact")
 
     def note_contact(ctx):
         ctx.vars["N_contact"] = ctx.normal_force()
@@ -146,6 +156,7 @@ def touch_phases(p: ContactTaskParams, z_surface: float) -> list[Phase]:
         Phase("touch", Hic(SpeedMove(2, -travel, p.touch_speed)), travel / p.touch_speed, {"touch"},
               guards=(guards.force_above(p.touch_force, NEXT, name="touch_force"),), on_timeout=retreat("no_contact"),
               on_exit=(note_contact,)),
+        *identify,  # gain design (hicgen.tasks.gain_design): identification press, K_f and B_f set before the ramp
         Phase("press ramp", Hic(Hold(from_ref_pressing), PressRamp(lambda ctx: ctx.vars["N_contact"], p.F_des,
                                                                    p.press_time), FORCE_Z),
               p.press_time + p.press_settle, {"contact", "press_ramp"}),

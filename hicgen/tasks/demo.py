@@ -97,7 +97,8 @@ def run_job(job: Job, out: Path) -> dict:
     return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
                          control_hz=job.spec.plant.control_hz, log=path.name if path else None,
                          status=m.get("status"), failure=m.get("failure"), gates=o.gates,
-                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures))
+                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures,
+                         gain_design=o.result.results.get("gain_design") if o.result else None))
 
 
 def _worker(args):
@@ -189,6 +190,13 @@ def print_summary(summary: dict, out: Path = Path("out/demo"), file=sys.stdout) 
         if group in summary["groups"]:
             bad = [k for k, g in summary["groups"][group]["gates"].items() if not g["pass"]]
             p(f"{title:38s} {'all gates pass' if not bad else 'FAIL: ' + ', '.join(bad)}")
+    designs = [(r["label"], r["gain_design"]) for r in summary["runs"] if r.get("gain_design")]
+    if designs:  # the force-loop design at the touch (hicgen.tasks.gain_design), per run
+        p("\ngain design at the touch: k_e (N/m), m (kg), Lambda_n (kg) -> w_n (rad/s, bound), zeta, K_f, B_f, F/T cut-off")
+        for label, d in designs:
+            cut = d["ft_cutoff_hz_used"] or "off"
+            p(f"  {label:14s} k_e {d['k_e']:8.0f}  m {d['m']:.3f}  Lambda_n {d['Lambda_n']:5.2f} -> w_n {d['omega_n']:5.1f} "
+              f"({d['binding']}), zeta {d['zeta']:.2f}, K_f {d['K_f']:.4f}, B_f {d['B_f']:.1f}, cut-off {cut}")
     t = summary["timing"]
     p(f"\n{t['simulated_s']:.0f} s simulated in {t['wall_s']:.1f} s wall on {t['processes']} processes: "
       f"{t['realtime_factor_overall']:.1f}x real time overall; per run "

@@ -72,6 +72,19 @@ class ContactTaskParams:
     retreat_height: float = 0.05     # m, safe reaction: straight up in position control
     retreat_time: float = 1.0        # s
     F_step: float | None = None      # N, optional force set-point step after the press hold, and back
+    # Force-loop gain design at the touch (hicgen.tasks.gain_design; docs/gain_design.md): an identification
+    # press measures k_e, then K_f, B_f (z) for design_zeta at the largest admissible w_n. Off: the
+    # [controller] gains are used as they are.
+    gain_design: bool = False
+    design_zeta: float = 0.7          # target damping ratio of the force loop
+    design_omega_max: float = 100.0   # rad/s, cap on w_n
+    design_omega_dt: float = 0.15     # w_n dt bound (rad per control sample: the loop's sample delay)
+    design_transmission: float = 1.5  # K_f Lambda_n bound (the per-sample force correction on a stiff contact; unstable at 2)
+    design_payload_loop: float = 0.8  # K_f m_payload at or above this: low-pass the F/T reading ...
+    design_ft_cutoff_hz: float = 30.0  # Hz, ... at this cut-off
+    identify_hold: float = 0.3        # s, each static hold of the identification press (averaged over its 2nd half)
+    identify_rise: float = 1.5        # N, force between its two levels (the first: touch_force)
+    identify_speed: float = 0.002     # m/s, reference speed of the press to each level (position control)
     step_time: float = 1.5           # s, each half of the step
     calibration: CalibrationParams = CalibrationParams()
     gates: GateLimits = GateLimits()
