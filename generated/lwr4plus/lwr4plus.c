@@ -98,7 +98,7 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->D[5] = 50.0;
   p->c[0] = 1.0;
   p->c[1] = 1.0;
-  p->c[2] = 1.0;
+  p->c[2] = 0.18;
   p->K_f[0] = 0.07;
   p->K_f[1] = 0.07;
   p->K_f[2] = 0.07;
@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "9bad33a961648df762afc9a691b7f25b"; }
+const char *lwr4plus_build_id(void) { return "93589b68bae46b097c919a16b884a49e"; }

@@ -96,9 +96,9 @@ void panda_default_params(panda_params *p) {
   p->D[3] = 50.0;
   p->D[4] = 50.0;
   p->D[5] = 50.0;
-  p->c[0] = 1.0;
-  p->c[1] = 1.0;
-  p->c[2] = 1.0;
+  p->c[0] = 0.38;
+  p->c[1] = 0.38;
+  p->c[2] = 0.09;
   p->K_f[0] = 0.07;
   p->K_f[1] = 0.07;
   p->K_f[2] = 0.07;
@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "3c9ec6b1d339017a3e8879323e8b8dc5"; }
+const char *panda_build_id(void) { return "6e4f90ce7b947b624530907f2aa7eb71"; }

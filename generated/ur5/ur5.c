@@ -96,9 +96,9 @@ void ur5_default_params(ur5_params *p) {
   p->D[3] = 50.0;
   p->D[4] = 50.0;
   p->D[5] = 50.0;
-  p->c[0] = 1.0;
-  p->c[1] = 1.0;
-  p->c[2] = 1.0;
+  p->c[0] = 0.18;
+  p->c[1] = 0.18;
+  p->c[2] = 0.1;
   p->K_f[0] = 0.07;
   p->K_f[1] = 0.07;
   p->K_f[2] = 0.07;
@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "ae2440d9af1b124fd4aa46878faa6218"; }
+const char *ur5_build_id(void) { return "b6c0358041a5650899ea1e60694fb9fb"; }
