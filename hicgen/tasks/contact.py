@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hicgen.model import robot_of
 from hicgen.tasks import gain_design, guards
 from hicgen.tasks.blocks import (FORCE_Z, POSITION, AxisMove, Hic, Hold, JointMove, Press, PressRamp, SpeedMove,
                                  from_measured, from_ref, from_ref_pressing, from_ref_z_measured)
@@ -45,7 +46,7 @@ def start_pose(setup, p: ContactTaskParams, rng) -> np.ndarray:
     """Tool down over the object at the calibration height: where every run starts."""
     g = setup.geometry
     return setup.ik.solve(np.r_[g.object_xy_ws, p.calibration.height], Rz(g.tool_yaw),
-                          np.asarray(setup.cfg.q_home, float), rng)
+                          robot_of(setup.cfg).q_home, rng)  # (robots branch) the Robot's: mid-range when unset
 
 
 def calibration_phases(setup, p: ContactTaskParams, q_start, rng, dt: float) -> list[Phase]:
