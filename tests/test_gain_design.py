@@ -71,6 +71,9 @@ def test_rule_refuses_bad_inputs_by_name():
             gd.design(**args)
     with pytest.raises(ValueError, match="design_zeta"):
         gd.DesignRule(zeta=0.0)
+    from hicgen.tasks.params import DragToEdgeParams
+    with pytest.raises(ValueError, match="identify_force"):  # both levels must stay below the pressing force
+        gd.identification_phases(DragToEdgeParams(gain_design=True, F_des=3.0), None)
 
 
 def test_contact_stiffness_is_the_least_squares_slope():
@@ -136,7 +139,7 @@ def test_gains_designed_at_the_touch(name, env):
     assert d["k_e"] == pytest.approx(k_true, rel=0.2), f"{name} on the {env}: k_e {d['k_e']:.0f} vs {k_true:.0f}"
     m_true = o.view.static["payload_mass"]
     _, zeta = poles_of(d["K_f"], d["B_f"], k_true, m_true)
-    assert zeta == pytest.approx(p.design_zeta, abs=0.1), f"{name} on the {env}: zeta {zeta:.3f} on the true k_e"
+    assert zeta == pytest.approx(p.design_zeta, abs=0.05), f"{name} on the {env}: zeta {zeta:.3f} on the true k_e"
     # the twin's force step: no less damped than the target minus the tolerance, and settled in the step
     rec = [dataclasses.asdict(r) for r in o.result.records]
     resp = step_response(o.view.log, {"phases": rec}, "step up", p.F_step, p.F_des)

@@ -150,11 +150,14 @@ def rule_of(p) -> DesignRule:
 def identification_phases(p, set_params) -> list[Phase]:
     """After the guarded touch, in position control: hold identify_hold (the touch transient dies out),
     then two static levels, each reached by pressing on at identify_speed until the measured force
-    exceeds it (touch_force, then level one + identify_rise) and held identify_hold; measured z and
+    exceeds it (identify_force, then level one + identify_rise) and held identify_hold; measured z and
     force averaged over the second half of each hold; k_e = -slope through both levels (static, so the
     contact's damping does not bias it). The designed K_f, B_f (z) are set before the force ramp
     (set_params(ctx, **changes)); the measured force is handed on as N_contact."""
     rule = rule_of(p)  # refuses a bad rule when the task is built, not at the touch
+    if not (0 < p.identify_force and 0 < p.identify_rise and p.identify_force + p.identify_rise < p.F_des):
+        raise ValueError(f"task params identify_force + identify_rise = {p.identify_force} + {p.identify_rise} N must "
+                         f"be positive and below F_des = {p.F_des} N")
     travel, T = p.touch_overtravel, p.identify_hold
 
     def above(level):
@@ -195,7 +198,7 @@ def identification_phases(p, set_params) -> list[Phase]:
                      guards=(Guard("identify_force", above(target), NEXT),), on_timeout=retreat("no_identification"))
 
     return [Phase("identify settle", Hic(Hold()), T, {"touch"}),
-            press("identify press a", lambda ctx: p.touch_force),
+            press("identify press a", lambda ctx: p.identify_force),
             Phase("identify hold a", Hic(Hold()), T, {"touch"}, on_tick=(collect("identify_a"),)),
             press("identify press b", lambda ctx: level("identify_a")(ctx) + p.identify_rise),
             Phase("identify hold b", Hic(Hold()), T, {"touch"}, on_tick=(collect("identify_b"),), on_exit=(apply,))]

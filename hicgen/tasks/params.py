@@ -83,7 +83,8 @@ class ContactTaskParams:
     design_payload_loop: float = 0.8  # K_f m_payload at or above this: low-pass the F/T reading ...
     design_ft_cutoff_hz: float = 30.0  # Hz, ... at this cut-off
     identify_hold: float = 0.3        # s, each static hold of the identification press (averaged over its 2nd half)
-    identify_rise: float = 1.5        # N, force between its two levels (the first: touch_force)
+    identify_force: float = 1.5       # N, the first static level of the identification press
+    identify_rise: float = 1.5        # N, force between its two levels
     identify_speed: float = 0.002     # m/s, reference speed of the press to each level (position control)
     step_time: float = 1.5           # s, each half of the step
     calibration: CalibrationParams = CalibrationParams()
