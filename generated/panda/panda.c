@@ -96,9 +96,9 @@ void panda_default_params(panda_params *p) {
   p->D[3] = 50.0;
   p->D[4] = 50.0;
   p->D[5] = 50.0;
-  p->c[0] = 1.0;
-  p->c[1] = 1.0;
-  p->c[2] = 1.0;
+  p->c[0] = 0.38;
+  p->c[1] = 0.38;
+  p->c[2] = 0.09;
   p->K_f[0] = 0.07;
   p->K_f[1] = 0.07;
   p->K_f[2] = 0.07;
@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "68d3ae9d5db980f528bf67cb2ac9ef27"; }
+const char *panda_build_id(void) { return "2cd9e9fae57d326fd44906307fc6c48c"; }
