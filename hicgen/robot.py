@@ -201,10 +201,24 @@ class Robot:
                 "torque_limits": self.torque_limits}[name]
 
     def _robot_default(self, name: str) -> np.ndarray:
-        dyn = self.imported.dynamics
+        if name == "joint_viscous":
+            return self.viscous_compensation()
         return {"tau_max": self.torque_limits, "q_min": self.q_lower, "q_max": self.q_upper, "qd_max": self.qd_limit,
-                "null_q": self.q_home,
-                "joint_viscous": np.array([dyn.get(j, (0.0, 0.0))[0] for j in self.joint_names])}[name]
+                "null_q": self.q_home}[name]
+
+    def viscous_compensation(self, kappa: float = 0.5) -> np.ndarray:
+        """The URDF's joint damping b, compensated where a one-sample-old velocity can do it stably:
+        b dt <= kappa M_ii(q_home) (the discrete loop's gain per sample); elsewhere 0 (the damping stays
+        passive in the plant, which is safe). Which joints are left out is in self.notes."""
+        b = np.array([self.imported.dynamics.get(j, (0.0, 0.0))[0] for j in self.joint_names])
+        dt = float(self.cfg.controller.get("dt", (1e-3,))[0])
+        M = pin.crba(self.model, self.model.createData(), self.q_home)
+        out = np.where(b * dt <= kappa * np.diag(M), b, 0.0)
+        self.notes = tuple(getattr(self, "notes", ())) + tuple(
+            f"joint {j!r}: URDF damping {b[i]:g} Nms/rad is not compensated (b dt / M_ii = {b[i] * dt / M[i, i]:.2g} > "
+            f"{kappa}: a one-sample-old velocity would make it unstable); the plant keeps it as passive damping"
+            for i, j in enumerate(self.joint_names) if out[i] != b[i])
+        return out
 
     def _params(self) -> dict[str, np.ndarray]:
         """Every runtime parameter of this robot's controller: the config's [controller] values (a single
