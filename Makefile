@@ -51,10 +51,10 @@ test: check-generated
 GL := $(shell ldconfig -p 2>/dev/null | grep -q libOSMesa && echo osmesa || echo egl)
 
 demo: $(VENV_STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --out out/demo
+	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --generated $(GEN) --out out/demo
 
 scenarios: $(VENV_STAMP)
-	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --out out/scenarios
+	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --generated $(GEN) --out out/scenarios
 
 # The runtime's claims under adversarial inputs: ASan + UBSan (1e6 operations per robot), valgrind,
 # libFuzzer when clang is installed. A short version runs in `make test` (tests/test_fuzz.py).

@@ -44,6 +44,25 @@ def _generate(args) -> int:
     return 0
 
 
+def _home(args) -> int:
+    """A tool-down posture above the configured object, by IK within the joint limits: a q_home line."""
+    import numpy as np
+
+    from hicgen.ik import IKSolver
+    from hicgen.tasks.geometry import Rz
+
+    robot = _robot(args)
+    g = robot.cfg.task.geometry
+    ik = IKSolver(robot.model, robot.cfg.frames.end_effector, robot.ws)
+    start = robot.q_home if robot.cfg.q_home is not None else 0.5 * (robot.q_lower + robot.q_upper)
+    q = ik.solve(np.r_[g.object_xy_ws, args.height], Rz(g.tool_yaw), start, np.random.default_rng(0), n_seeds=64,
+                 margin=0.2)
+    print(f"# tool down {args.height} m above the object at ws {tuple(g.object_xy_ws)}, yaw {g.tool_yaw} rad, "
+          f">= 0.2 rad inside the joint limits")
+    print("q_home = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
+    return 0
+
+
 def _inspect(args) -> int:
     from hicgen.artifacts import ensure_primitives
     from hicgen.inspect import block_table, report
@@ -147,6 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--exporter", default=str(EXPORTER))
     p.set_defaults(func=_generate)
 
+    p = sub.add_parser("home", help="print a q_home for robot.toml: tool down above the object, by IK")
+    p.add_argument("--config", required=True)
+    p.add_argument("--height", type=float, default=0.25, help="E above the table top (m)")
+    p.set_defaults(func=_home)
+
     p = sub.add_parser("inspect", help="blocks of the derivation and a report checked against the reference")
     p.add_argument("--config", required=True)
     p.add_argument("--exporter", default=str(EXPORTER))
@@ -182,11 +206,12 @@ def main(argv: list[str] | None = None) -> int:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen pictures; before anything imports mujoco
     from hicgen.controller import ParameterError, ProvenanceError
+    from hicgen.ik import NoIKSolution
     from hicgen.urdf_import import URDFImportError
 
     try:
         return args.func(args)
-    except (ConfigError, ProvenanceError, ParameterError, URDFImportError, FileNotFoundError) as exc:
+    except (ConfigError, ProvenanceError, ParameterError, URDFImportError, NoIKSolution, FileNotFoundError) as exc:
         print(f"hicgen: error: {exc}", file=sys.stderr)
         return 2
 

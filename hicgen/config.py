@@ -270,7 +270,8 @@ def load_robot_config(path: str | Path) -> RobotConfig:
     frames_t.done()
 
     null_space = _null_space(top.table("null_space", required=False))
-    controller = _controller(top.table("controller"), null_space.task)
+    controller = _controller(top.table("controller", required=False) or _Table({}, "controller", path),
+                             null_space.task)
     try:
         task = task_params.task_config(top.raw("task", {}), path)
     except task_params.TaskConfigError as exc:
@@ -317,6 +318,10 @@ def _controller(t: _Table, null_task: str) -> dict[str, tuple[float, ...]]:
         if p.origin == "calibration":
             continue
         if p.origin == "robot" and not t.has(p.name):
+            continue
+        if not t.has(p.name) and p.default is not None:  # the spec's default (docs/runtime.md)
+            out[p.name] = p.default if isinstance(p.default, tuple) else (float(p.default),)
+            t.used.add(p.name)
             continue
         value = t.vector(p.name) if isinstance(t.data.get(p.name), list) else (t.number(p.name),)
         if p.size != "n" and len(value) != p.size:

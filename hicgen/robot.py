@@ -203,8 +203,28 @@ class Robot:
     def _robot_default(self, name: str) -> np.ndarray:
         if name == "joint_viscous":
             return self.viscous_compensation()
+        if name == "c":
+            return self.compliance_default()
         return {"tau_max": self.torque_limits, "q_min": self.q_lower, "q_max": self.q_upper, "qd_max": self.qd_limit,
                 "null_q": self.q_home}[name]
+
+    def apparent_mass_ws(self, q) -> np.ndarray:
+        """Lambda_v = (J_v B^-1 J_v^T)^-1 of E's translation at q (whole robot), in ws axes (kg)."""
+        m, d = self.model, self.model.createData()
+        fid = m.getFrameId(self.cfg.frames.end_effector)
+        J = pin.computeFrameJacobian(m, d, np.asarray(q, float), fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        B = pin.crba(m, d, np.asarray(q, float))
+        B = np.triu(B) + np.triu(B, 1).T
+        R = self.ws.ws_R_b
+        return R @ np.linalg.inv(J @ np.linalg.solve(B, J.T)) @ R.T
+
+    def compliance_default(self, kappa: float = 0.7) -> np.ndarray:
+        """c = min(1, kappa / Lambda) per axis at q_home (x, y: the largest apparent mass in the table
+        plane): on a stuck contact each sample corrects a force error by c Lambda, stable below 2, no
+        ringing below 1; kappa = 0.7 leaves room for the task's other poses (docs/gain_design.md)."""
+        L = self.apparent_mass_ws(self.q_home)
+        t = kappa / float(np.linalg.eigvalsh(L[:2, :2]).max())
+        return np.minimum(1.0, np.array([t, t, kappa / L[2, 2]]))
 
     def viscous_compensation(self, kappa: float = 0.5) -> np.ndarray:
         """The URDF's joint damping b, compensated where a one-sample-old velocity can do it stably:

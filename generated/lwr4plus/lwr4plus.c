@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "f22dbe2152d3ac3266e0d3e0a4f99234"; }
+const char *lwr4plus_build_id(void) { return "b52284a035d9a4061290f4e954182eb7"; }

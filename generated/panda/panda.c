@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "2cd9e9fae57d326fd44906307fc6c48c"; }
+const char *panda_build_id(void) { return "d0d54c7c40df4211e5fd10ed6bf55d03"; }

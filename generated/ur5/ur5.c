@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "11eb9b31ec84ac6540a023c1615b09ab"; }
+const char *ur5_build_id(void) { return "ca6cc9ec5e7c808da1876d885dcb275e"; }
