@@ -1,99 +1,115 @@
-"""Closed-loop throughput: the MuJoCo twin stepped at 1 kHz with the generated controller in the loop.
+"""Closed-loop throughput: the MuJoCo twin stepped at 1 kHz with the generated runtime in the loop.
 
-Each control period: read q and the F/T sensor, lwr4plus_step_hic through hicgen.controller (the
-compiled library), write the torque, mj_step. The robot-side gravity compensation of FRI (the law
-leaves G out, config gravity_compensated_by_robot) is emulated with MuJoCo's gravcomp on the arm's
-bodies. Scenario: tool down 5 mm above the object, hold the pose on x, y and the attitude, force
-control on z (F_des = -5 N: the hand goes down, touches the object and presses), so contacts are
-part of the cost. Reports simulated seconds per wall second and where the wall time goes.
+Python: hicgen.sim.plant.TwinPlant (the plant the tasks run on: F/T sensor model with noise and bias,
+FRI emulation, the object-table friction from the normal force) and the runtime through
+hicgen.tasks.stepper.Stepper (Runtime.fast(): buffers bound once), without logging: read, step_hic,
+apply, step. Scenario: tool down 5 mm above the object of the config's task geometry, hold the pose on x,
+y and the attitude, force control on z (F_des = -5 N: the hand goes down, touches the object and
+presses), so contacts are part of the cost; theta_ft = the twin's true payload and sensor bias (what
+the calibration finds). Reports simulated seconds per wall second and where the wall time goes.
 
-`plain_c` runs the same scenario in bench/plain_loop.c: MuJoCo's C API and the generated runtime
-linked statically, no Python in the loop.
+`plain_c` runs the same scenario in bench/plain_loop.c: MuJoCo's C API and the generated runtime linked
+statically, no Python in the loop (mj_step only: no sensor model, no friction update).
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sysconfig
 import time
+from pathlib import Path
 
 import numpy as np
 
+F_DES = np.array([0.0, 0.0, -5.0])
+S_Z = np.array([0.0, 0.0, 1.0])
+SCENARIO = "tool down 5 mm above the object, pose hold on x, y, attitude; force control on z, F_des = -5 N"
 
-def _scenario(cfg, ctrl):
-    """(spec, model, data at q0, qpos addresses, F/T sensordata addresses, q0, theta_ft, x_des, F_des, s)."""
-    import mujoco
 
-    from hicgen.sim import twin
-    from hicgen.ik import solve_ik
+def _scenario(robot, ctrl):
+    """(plant at q0, q0, theta_ft, x_des, F_des, s, scenario) for the task geometry of the config: the press
+    scenario, or, when the twin is already in contact at its start pose (a link capsule on the table), a
+    hover 5 cm above the object under position control on every axis (said in the scenario text)."""
+    from hicgen.ik import IKSolver
+    from hicgen.sim.plant import PlantParams, TwinPlant
+    from hicgen.tasks.geometry import scene_of_geometry
 
-    scene = twin.SceneParams()
-    spec = twin.build_spec(cfg, scene, robot_gravcomp=cfg.gravity_compensated_by_robot)
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    qadr = twin.joint_qpos_adr(model)
-    f_adr, t_adr = twin.ft_sensor_adr(model)
-    q0 = solve_ik(cfg, (*scene.object_xy_ws, scene.object_size[2] + 0.005), np.eye(3), np.array(cfg.q_home),
-                  np.random.default_rng(0))
-    data.qpos[qadr] = q0
-    mujoco.mj_forward(model, data)
-    # the payload the F/T calibration finds (the twin's hand, no sensor bias here)
-    site = model.site(twin.FT_SITE)
-    mass = float(model.body_subtreemass[site.bodyid[0]])
-    R = data.site_xmat[site.id].reshape(3, 3)
-    com = R.T @ (data.subtree_com[site.bodyid[0]] - data.site_xpos[site.id])
-    theta = np.r_[mass, mass * com, np.zeros(6)]
+    cfg = robot.cfg
+    geo = cfg.task.geometry
+    plant = TwinPlant(cfg, PlantParams(scene=scene_of_geometry(geo)))
+    ik = IKSolver(robot.model, cfg.frames.end_effector, robot.ws)
+    top = geo.object_size[2] + geo.surface_layer
+    scenario, F_des, s = SCENARIO, F_DES, S_Z
+    for clearance in (0.005, 0.05):
+        q0 = ik.solve((*geo.object_xy_ws, top + clearance), np.eye(3), robot.q_home, np.random.default_rng(0))
+        plant.reset(q0)
+        c = plant.truth().contact
+        if max(c.hand_table, c.hand_object, c.links_table) == 0.0:
+            break
+        scenario = (f"hover 5 cm above the object, position control on every axis (at 5 mm above it the twin "
+                    f"is in contact: links on the table {c.links_table:.0f} N, hand on the table {c.hand_table:.0f} N)")
+        F_des, s = np.zeros(3), np.zeros(3)
+    st = plant.static_truth()
+    theta = np.r_[st["payload_mass"], st["payload_mass"] * st["payload_com"], st["sensor_bias"]]
     x_des = ctrl.law.forward_kinematics(q=q0)["x"]
-    return spec, model, data, qadr, (f_adr, t_adr), q0, theta, x_des, np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0])
+    return plant, q0, theta, x_des, F_des, s, scenario
 
 
-def run(cfg, ctrl, sim_seconds: float = 3.0) -> dict:
-    import mujoco
+def run(robot, ctrl, sim_seconds: float = 3.0) -> dict:
+    from hicgen.tasks.stepper import Stepper
 
-    from hicgen.sim import twin
-
-    _, model, data, qadr, (f_adr, t_adr), q0, theta, x_des, F_des, s = _scenario(cfg, ctrl)
-    rt = ctrl.runtime({"theta_ft": theta})
-    steps = int(round(sim_seconds / model.opt.timestep))
-    t_ctrl = t_phys = 0.0
-    status_or, ws_F_z = 0, []
-    t0 = time.perf_counter()
+    plant, q0, theta, x_des, F_des, s, scenario = _scenario(robot, ctrl)
+    rt = ctrl.runtime({**ctrl.config_params(), "theta_ft": theta})
+    step = Stepper(rt)
+    ref = step.ref
+    ref[:] = np.r_[x_des, np.zeros(12), F_des, s]
+    steps = int(round(sim_seconds / plant.control_dt))
+    t_read = t_ctrl = t_apply = t_phys = 0.0
+    status_or = 0
+    clock = time.perf_counter
+    t0 = clock()
     for _ in range(steps):
-        a = time.perf_counter()
-        w_meas = twin.ft_reading_to_w_meas(data.sensordata[f_adr], data.sensordata[t_adr])
-        tau, st = rt.step_hic(data.qpos[qadr], w_meas, x_des, F_des=F_des, s=s)
-        data.ctrl[:] = tau
-        b = time.perf_counter()
-        mujoco.mj_step(model, data)
-        c = time.perf_counter()
-        t_ctrl += b - a
-        t_phys += c - b
+        a = clock()
+        m = plant.read()
+        b = clock()
+        tau, st = step.hic(m.q, m.w_meas, ref)
+        c = clock()
+        plant.apply(tau)
+        d = clock()
+        plant.step()
+        e = clock()
+        t_read += b - a
+        t_ctrl += c - b
+        t_apply += d - c
+        t_phys += e - d
         status_or |= st
-    wall = time.perf_counter() - t0
-    sim = steps * model.opt.timestep
-    diag = rt.diagnostics()
+    wall = clock() - t0
+    sim = steps * plant.control_dt
+    diag = step.read()
+    us = 1e6 / steps
     return dict(
-        measured=True, simulated_s=sim, wall_s=wall, sim_s_per_wall_s=sim / wall, control_rate_hz=1.0 / model.opt.timestep,
-        per_step_us=dict(total=wall / steps * 1e6, controller_python_call=t_ctrl / steps * 1e6,
-                         mj_step=t_phys / steps * 1e6, loop_other=(wall - t_ctrl - t_phys) / steps * 1e6),
-        scenario="tool down 5 mm above the object, pose hold on x, y, attitude; force control on z, F_des = -5 N",
-        final_ws_F=list(map(float, diag["ws_F"])), final_x_error=list(map(float, diag["x"] - x_des)),
-        status_or=status_or, status_bits=ctrl.decode_status(status_or), n_contacts_final=int(data.ncon),
-        notes="F/T payload set to the twin's hand (what the calibration finds); sensor without noise or bias",
-    )
+        measured=True, simulated_s=sim, wall_s=wall, sim_s_per_wall_s=sim / wall, control_rate_hz=1.0 / plant.control_dt,
+        per_step_us=dict(total=wall * us, plant_read=t_read * us, controller_fast_step=t_ctrl * us, plant_apply=t_apply * us,
+                         plant_step=t_phys * us, loop_other=(wall - t_read - t_ctrl - t_apply - t_phys) * us),
+        scenario=scenario, final_ws_F=list(map(float, diag.ws_F)), final_x_error=list(map(float, diag.x - x_des)),
+        status_or=status_or, status_bits=ctrl.decode_status(status_or), n_contacts_final=int(plant.data.ncon),
+        notes="hicgen.sim.plant.TwinPlant (sensor noise and bias, friction update) + Stepper (Runtime.fast()), no log")
 
 
-def plain_c(cfg, ctrl, gen_dir, lib_dir, work_dir, sim_seconds: float = 10.0) -> dict:
+def plain_c(robot, ctrl, gen_dir, lib_dir, work_dir, sim_seconds: float = 10.0) -> dict:
     """The same scenario in bench/plain_loop.c (MuJoCo C API + the generated runtime, static): steps per second."""
-    import subprocess
-    import sysconfig
-    from pathlib import Path
-
-    spec, model, _, qadr, (f_adr, t_adr), q0, theta, x_des, F_des, s = _scenario(cfg, ctrl)
+    plant, q0, theta, x_des, F_des, s, scenario = _scenario(robot, ctrl)
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)
     scene, setup, exe, out = work / "loop_scene.xml", work / "loop_setup.txt", work / "plain_loop", work / "plain_loop.json"
-    scene.write_text(spec.to_xml())
-    nums = [len(qadr), *map(int, qadr), f_adr.start, t_adr.start, *map(repr, map(float, q0)), *map(repr, map(float, theta)),
-            *map(repr, map(float, x_des)), *map(repr, map(float, F_des)), *map(repr, map(float, s))]
+    from hicgen.sim import twin
+
+    scene.write_text(twin.build_spec(robot.cfg, plant.p.scene, robot.cfg.gravity_compensated_by_robot).to_xml())
+    bias = np.asarray(plant.p.sensor.bias, float)
+    nums = [len(plant.qadr), *map(int, plant.qadr), plant.f_adr.start, plant.t_adr.start, *map(repr, map(float, q0)),
+            *map(repr, map(float, theta)), *map(repr, map(float, x_des)), *map(repr, map(float, F_des)),
+            *map(repr, map(float, s)), *map(repr, map(float, bias))]
     setup.write_text(" ".join(map(str, nums)) + "\n")
     mj = Path(sysconfig.get_paths()["purelib"]) / "mujoco"
     P = ctrl.manifest["prefix"]
@@ -102,9 +118,8 @@ def plain_c(cfg, ctrl, gen_dir, lib_dir, work_dir, sim_seconds: float = 10.0) ->
                     f"-I{gen_dir}", f"-I{mj / 'include'}", "-o", str(exe), str(src), str(Path(lib_dir) / f"libhicgen_{P}.a"),
                     str(next(mj.glob("libmujoco.so*"))), f"-Wl,-rpath,{mj}", "-lm"], check=True)
     subprocess.run([str(exe), str(scene), str(setup), str(sim_seconds), str(out)], check=True)
-    import json
-
     res = json.loads(out.read_text())
-    res.update(measured=True, scenario="as the Python closed loop", status_bits=ctrl.decode_status(res["status_or"]),
-               note="generated library -O2 (static), plain_loop.c -O2, MuJoCo from the wheel")
+    res.update(measured=True, scenario=scenario + " (sensor bias, no noise; mj_step only)",
+               status_bits=ctrl.decode_status(res["status_or"]),
+               note="generated library (static, the build of lib_dir), plain_loop.c -O2, MuJoCo from the wheel")
     return res

@@ -5,7 +5,8 @@
  *
  * GENLIST: label=lib.so,label=lib.so,... the generated library built with several flag sets (same
  * sources); the first is the reference every law candidate is checked against (the default build).
- * STEPS: comma list of the labels whose runtime steps are timed too, or "-".
+ * STEPS: comma list of the labels whose runtime steps are timed too, or "-". L4, L5: the elbow task's
+ * null-space frames, or "-" (posture task).
  * STATES (written by bench/run.py, float64): a header, K random law states (hic_tau and approach_tau
  * inputs in the generated functions' order) and K_rt samples of a smooth 1 kHz joint path for the
  * runtime steps. The generated libraries and the Pinocchio baselines are dlopen'ed (RTLD_LOCAL |
@@ -30,17 +31,20 @@
 #include <time.h>
 
 #define NJ 7
-#define N_HIC_IN 16
+#define MAX_HIC_IN 32
 #define N_HIC_OUT 8
 #define N_APP_IN 7
-#define HDR (19 + N_HIC_IN) /* magic, n, K, hic_len, app_len, K_rt, gravity, b_p_ws, b_R_ws, hic input sizes */
+/* header: magic, n, K, hic_len, app_len, K_rt, gravity, b_p_ws (3), b_R_ws (9), n_hic_in, null_task
+ * (0 elbow, 1 posture), n_null_inputs, then the n_hic_in input sizes */
+#define HDR0 22
 #define MAXC 32
 #define MAXLIB 8
 
-static int hic_in_sz[N_HIC_IN]; /* from the states header (the generated function's input sizes) */
+static int N_HIC_IN, HDR;
+static int hic_in_sz[MAX_HIC_IN]; /* from the states header (the generated function's input sizes) */
 static const int hic_out_sz[N_HIC_OUT] = {NJ, 6, 6, 6, 3, 1, 1, 1};
 static const char *hic_out_name[N_HIC_OUT] = {"tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta",
-                                              "cos_theta_L5"};
+                                              "cos_theta_null"};
 static int HIC_IN_LEN;
 #define HIC_OUT_LEN (NJ + 6 * 3 + 3 + 3)
 #define APP_IN_LEN (7 * NJ)
@@ -49,13 +53,13 @@ static int HIC_IN_LEN;
 typedef int (*casadi_fn)(const double **, double **, long long *, double *, int);
 typedef int (*pinb_fn)(void *, const double *const *, double *const *);
 typedef void *(*pinb_create_fn)(const char *, const char *, const char *, const char *, const char *, const char *,
-                                const double *, const double *, int);
+                                const double *, const double *, int, int, int);
 typedef unsigned long (*sizeof_fn)(void);
 typedef void (*default_params_fn)(void *);
-typedef unsigned (*init_fn)(void *, const void *);
+typedef unsigned (*init_fn)(void *, const void *, const double *);
 typedef unsigned (*approach_start_fn)(void *, const double *, const double *, double);
 typedef unsigned (*step_hic_fn)(void *, const double *, const double *, const void *, double *);
-typedef unsigned (*step_approach_fn)(void *, const double *, double *);
+typedef unsigned (*step_approach_fn)(void *, const double *, const double *, double *);
 
 enum kind { LAW_C, LAW_PIN, STEP_HIC, STEP_APP };
 
@@ -80,7 +84,7 @@ typedef struct {
 
 static int K, K_RT;
 static double *states, *hic_in, *app_in, *rt_path;
-static const double *(*hic_arg)[N_HIC_IN], *(*app_arg)[N_APP_IN];
+static const double *(*hic_arg)[MAX_HIC_IN], *(*app_arg)[N_APP_IN];
 
 static double now_ns(void) {
   struct timespec t;
@@ -133,7 +137,7 @@ static void run(cand *c, long start, long n) {
       const double *s = rt_path + (size_t)c->cursor * RT_LEN;
       double *tau = c->out + (size_t)(c->cursor % K) * NJ;
       if (c->kind == STEP_HIC) c->status_or |= c->step_hic(c->ctx, s, s + NJ, s + NJ + 6, tau);
-      else c->status_or |= c->step_app(c->ctx, s, tau);
+      else c->status_or |= c->step_app(c->ctx, s, NULL, tau);
       c->cursor = (c->cursor + 1) % K_RT;
     }
     break;
@@ -193,8 +197,14 @@ int main(int argc, char **argv) {
   states = malloc((size_t)total * sizeof(double));
   nread = (long)fread(states, sizeof(double), (size_t)total, f);
   fclose(f);
-  if (nread == total && total >= HDR)
-    for (i = 0, HIC_IN_LEN = 0; i < N_HIC_IN; ++i) HIC_IN_LEN += hic_in_sz[i] = (int)states[19 + i];
+  N_HIC_IN = nread == total && total >= HDR0 ? (int)states[19] : 0;
+  HDR = HDR0 + N_HIC_IN;
+  if (N_HIC_IN < 16 || N_HIC_IN > MAX_HIC_IN) {
+    fprintf(stderr, "harness: %s: bad states file (hic_tau with %d inputs)\n", argv[1], N_HIC_IN);
+    return 2;
+  }
+  if (total >= HDR)
+    for (i = 0, HIC_IN_LEN = 0; i < N_HIC_IN; ++i) HIC_IN_LEN += hic_in_sz[i] = (int)states[HDR0 + i];
   if (nread != total || total < HDR || (int)states[1] != NJ || (int)states[3] != HIC_IN_LEN ||
       (int)states[4] != APP_IN_LEN || hic_in_sz[0] != NJ || hic_in_sz[1] != NJ) {
     fprintf(stderr, "harness: %s: bad states file (need n = %d)\n", argv[1], NJ);
@@ -232,7 +242,8 @@ int main(int argc, char **argv) {
   }
   pin = must_dlopen(argv[8]);
   pctx = ((pinb_create_fn)sym(pin, "", "pinb_create"))(argv[9], argv[10], argv[11], argv[12], argv[13], argv[14],
-                                                       states + 7, states + 10, (int)states[6]);
+                                                       states + 7, states + 10, (int)states[6], (int)states[20],
+                                                       (int)states[21]);
   if (!pctx) return 2;
   snprintf(pfx, sizeof pfx, "%s_", prefix);
   memset(C, 0, sizeof C);
@@ -255,8 +266,8 @@ int main(int argc, char **argv) {
       void *par = malloc(((sizeof_fn)sym(lib[k], pfx, "sizeof_params"))());
       unsigned st;
       ((default_params_fn)sym(lib[k], pfx, "default_params"))(par);
-      st = ((init_fn)sym(lib[k], pfx, "init"))(ctl, par);
-      if (i == 1) st |= ((approach_start_fn)sym(lib[k], pfx, "approach_start"))(ctl, rt_path, rt_path + (K_RT / 2) * RT_LEN, 1e6);
+      st = ((init_fn)sym(lib[k], pfx, "init"))(ctl, par, NULL);
+      if (i == 1) st |= ((approach_start_fn)sym(lib[k], pfx, "approach_start"))(ctl, rt_path, rt_path + (K_RT / 2) * RT_LEN, 1e4);
       if (st) { fprintf(stderr, "harness: runtime init/approach_start status 0x%x\n", st); return 2; }
       C[nc++] = (cand){.name = names + 128 + 64 * i, .group = i == 0 ? "hic_step" : "approach_step",
                        .ref = "", .kind = i == 0 ? STEP_HIC : STEP_APP, .hic = 0, .ctx = ctl,

@@ -2,9 +2,9 @@
 (callgrind), ns per call and the deviation from the reference.
 
 The law is rebuilt from hicgen.symbolic with each lever switched off by putting back what it replaced
-(the old forms are here, nowhere else): 0 = the law of 4ba75ee (Pinocchio primitives, wrap by
-atan2(sin, cos), libm fmax/fmin, y * (1/d) that casadi turns into y / d, joints eliminated base
-first); then the chain primitives (one shared forward pass), the floor wrap, selects for max/min,
+(the old forms are here, nowhere else): 0 = today's law (inputs and the in-graph damped fallback of
+today) with the forms of 4ba75ee (Pinocchio primitives, wrap by atan2(sin, cos), libm fmax/fmin,
+y * (1/d) that casadi turns into y / d, joints eliminated base first); then the chain primitives (one shared forward pass), the floor wrap, selects for max/min,
 reciprocal products, the tip-first elimination with the exact zero of J_S's tip column. Each variant's
 hic_tau is generated with casadi, post-processed like the law (hicgen.codegen.cfix) and compiled -O2.
 """
@@ -21,10 +21,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from hicgen.codegen.build import WARNINGS
+from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.exporter import chain
-from hicgen.symbolic import euler, hic_law, linalg, null_space
+from hicgen.symbolic import derivation, euler, hic_law, linalg, null_space
 from hicgen.symbolic.derivation import Derivation
 from hicgen.symbolic.primitives import Primitives
 
@@ -69,14 +69,15 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
 @contextlib.contextmanager
 def _levers(k: int):
     """The law with the first k levers on."""
-    saved = [(euler, "wrap"), (hic_law, "wrap"), (null_space, "wrap"), (hic_law, "min_of"), (euler, "branchless_max"),
+    saved = [(euler, "wrap"), (hic_law, "wrap"), (null_space, "wrap"), (hic_law, "min_of"), (derivation, "min_of"),
+             (euler, "branchless_max"),
              (euler.RateMap, "of_R"), (linalg, "reciprocal"), (euler, "reciprocal"), (hic_law, "tip_first")]
     old = [(m, a, m.__dict__[a]) for m, a in saved]
     try:
         if k < 2:
             euler.wrap = hic_law.wrap = null_space.wrap = _old_wrap
         if k < 3:
-            hic_law.min_of = _old_min_of
+            hic_law.min_of = derivation.min_of = _old_min_of
             euler.branchless_max = ca.fmax
             euler.RateMap.of_R = classmethod(_old_of_R)
         if k < 4:
@@ -89,16 +90,18 @@ def _levers(k: int):
             setattr(m, a, v)
 
 
-def _chain_dir(cfg, primitives_dir: Path, tmp: Path, generic_J: bool) -> Path:
+def _chain_dir(robot, primitives_dir: Path, tmp: Path, generic_J: bool) -> Path:
     """The primitives folder, its chain_J_* without the on-axis zero when generic_J."""
     if not generic_J:
         return primitives_dir
     out = tmp / "prims_generic_J"
     shutil.copytree(primitives_dir, out)
+    urdf = tmp / "robot.urdf"
+    urdf.write_text(robot.urdf_text)  # the imported URDF the exporter reads (hicgen.exporter.export_primitives)
     keep = chain.Chain.jacobian
     chain.Chain.jacobian = _generic_jacobian
     try:
-        for f in chain.chain_functions(cfg.urdf, cfg.frames.exported()):
+        for f in chain.chain_functions(urdf, robot.cfg.exported_frames()):
             if f.name().startswith(chain.PREFIX + "J_"):
                 f.save(str(out / f"{f.name()}.casadi"))
     finally:
@@ -111,24 +114,24 @@ def _ops(f: ca.Function) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)
 
 
-def variants(cfg, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Function]]:
+def variants(robot, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Function]]:
     """(label, hic_tau) for 0..len(LEVERS) levers on, named lever<k>_hic_tau."""
     out = []
-    generic = _chain_dir(cfg, Path(primitives_dir), tmp, generic_J=True)
+    generic = _chain_dir(robot, Path(primitives_dir), tmp, generic_J=True)
     for k in range(len(LEVERS) + 1):
         with _levers(k):
-            d = Derivation(cfg, generic if k < 5 else primitives_dir, prefix=f"lever{k}_")
-            d.prims = Primitives(cfg, generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
-            out.append(("4ba75ee's law" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
+            d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_")
+            d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
+            out.append(("4ba75ee's forms (today's inputs and damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
     return out
 
 
-def measure(cfg, primitives_dir: Path, ref, states: list[dict], keys, time_fn: Path, build: Path,
+def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn: Path, build: Path,
             batches: int = 200, calls: int = 64) -> list[dict]:
     build.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
-        vs = variants(cfg, primitives_dir, tmp)
+        vs = variants(robot, primitives_dir, tmp)
         cg = ca.CodeGenerator("levers.c", {"casadi_int": "long long int"})
         for _, f in vs:
             cg.add(f)
@@ -136,7 +139,7 @@ def measure(cfg, primitives_dir: Path, ref, states: list[dict], keys, time_fn: P
         src = build / "levers.c"
         src.write_text(internalize_helpers(mark_unused_parameters(src.read_text())))
         so = build / "liblevers.so"
-        subprocess.run(["gcc", *WARNINGS, "-O2", "-fPIC", "-shared", "-o", str(so), str(src), "-lm"], check=True)
+        subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", "-o", str(so), str(src), "-lm"], check=True)
         inputs = tmp / "states.f64"
         np.concatenate([np.concatenate([np.ravel(kw[k]).astype(float) for k in keys]) for kw in states]).tofile(inputs)
         K = str(len(states))

@@ -1,10 +1,12 @@
 """Multi-rate option, measured against the exact law (issue 11, lever 5; the exact law stays the default).
 
-The slow part, refreshed every k steps: B(q) of the arm, its LDL^T, Y = L_B^-1 J_S^T, W = D_B^-1 Y and
-the LDL^T of Lambda_S^-1 = Y^T W + mu I (hicgen.symbolic.hic_law.lambda_S_factor). The fast part, every
-step: everything else (kinematics, C qd, the outer loop, gamma_0, the right-hand side, the 6x6 solve,
-tau) with the last factors. Built here from hicgen.symbolic the way derivation.hic_graph assembles the
-law, generated with casadi and compiled like the law; not part of the generated controller.
+The slow part, refreshed every k steps: B(q) of the arm, its LDL^T, Y = L_B^-1 J_S^T, W = D_B^-1 Y, the
+smallest pivot of the exact Lambda_S^-1 and the LDL^T of Lambda_S^-1 + mu I with the law's damping choice
+(hicgen.symbolic.hic_law.lambda_S_factor; mu = mu_fallback under pivot_bound, docs/law.md "Damping").
+The fast part, every step: everything else (kinematics, C qd, the outer loop, gamma_0 (posture: with the
+slow part's B), the right-hand side, the 6x6 solve, tau) with the last factors. Built here from
+hicgen.symbolic the way derivation.hic_graph assembles the law, generated with casadi and compiled like
+the law; not part of the generated controller.
 """
 
 from __future__ import annotations
@@ -15,53 +17,69 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from hicgen.codegen.build import WARNINGS
+from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
-from hicgen.symbolic import hic_law, null_space, operational_space
-from hicgen.symbolic.derivation import HIC_INPUTS, Derivation, _symbols
-from hicgen.symbolic.linalg import ldl_forward, ldl_solve
+from hicgen.symbolic import hic_law, operational_space
+from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
+from hicgen.symbolic.linalg import ldl_forward, ldl_solve, min_of
+
+SLOW_INPUTS = ("q", "pivot_bound", "mu_fallback")
 
 
+def _unpack(F, n):
+    """Inverse of the packing in functions(): L_B (lower), d_B, B (n x n), W (n x 6), L (lower), d."""
+    k = 0
 
-def functions(cfg, primitives_dir):
-    """(exact hic_tau, slow factor(q, mu), fast hic_tau_fast(inputs..., factors)) as casadi Functions."""
-    d = Derivation(cfg, primitives_dir)
-    p, fr, n = d.prims, cfg.frames, d.n
-    i = _symbols(HIC_INPUTS, n)
-    q, qd, mu = i["q"], i["qd"], i["mu"]
+    def take(m):
+        nonlocal k
+        out = F[k:k + m]
+        k += m
+        return out
 
-    # slow: B and the Lambda_S factorization
+    def lower(m):
+        L = [[None] * m for _ in range(m)]
+        for r in range(m):
+            for c in range(r):
+                L[r][c] = take(1)
+        return L
+
+    L_B = lower(n)
+    d_B = [take(1) for _ in range(n)]
+    B = ca.reshape(take(n * n), n, n)
+    W = ca.reshape(take(6 * n), n, 6)
+    L = lower(6)
+    d = [take(1) for _ in range(6)]
+    return L_B, d_B, B, W, L, d
+
+
+def functions(robot, primitives_dir):
+    """(exact hic_tau, slow factor(q, pivot_bound, mu_fallback), fast hic_tau_fast(inputs..., factors))."""
+    d = Derivation(robot, primitives_dir)
+    p, fr, n = d.prims, robot.cfg.frames, d.n
+    i = _symbols(hic_inputs(d.null_task), n)
+    q, qd = i["q"], i["qd"]
+
+    # slow: B and the Lambda_S factorization with the law's damping choice
     J_S = p.J(fr.sensor, q)
-    L_B, d_B = hic_law.joint_space_factor(p.M_arm(q))
+    B = p.M_arm(q)
+    L_B, d_B = hic_law.joint_space_factor(B)
+    _, _, _, d_exact = hic_law.lambda_S_factor(J_S, (L_B, d_B), 0.0)
+    mu = ca.if_else(min_of(d_exact) >= i["pivot_bound"], 0.0, i["mu_fallback"])
     _, W, L, dd = hic_law.lambda_S_factor(J_S, (L_B, d_B), mu)
-    packed = ca.vertcat(*[L_B[r][c] for r in range(n) for c in range(r)], *d_B, ca.vec(W),
+    packed = ca.vertcat(*[L_B[r][c] for r in range(n) for c in range(r)], *d_B, ca.vec(B), ca.vec(W),
                         *[L[r][c] for r in range(6) for c in range(r)], *dd)
-    slow = ca.Function("slow_factor", [q, mu], [packed], ["q", "mu"], ["factors"], {"cse": True})
+    slow = ca.Function("slow_factor", [i[k] for k in SLOW_INPUTS], [packed], list(SLOW_INPUTS), ["factors"],
+                       {"cse": True})
 
     # fast: the rest, with the factors as an input
     F = ca.SX.sym("factors", packed.size1())
-    k = 0
-    L_Bf = [[None] * n for _ in range(n)]
-    for r in range(n):
-        for c in range(r):
-            L_Bf[r][c] = F[k]
-            k += 1
-    d_Bf = [F[k + j] for j in range(n)]
-    k += n
-    Wf = ca.reshape(F[k:k + 6 * n], n, 6)
-    k += 6 * n
-    Lf = [[None] * 6 for _ in range(6)]
-    for r in range(6):
-        for c in range(r):
-            Lf[r][c] = F[k]
-            k += 1
-    ddf = [F[k + j] for j in range(6)]
+    L_Bf, _, Bf, Wf, Lf, ddf = _unpack(F, n)
     op = operational_space.operational_state(p, fr, d.ws_R_b, d.b_p_ws, q, qd, i["cos_min"])
     ws_F = d.ws_R_b @ i["w_S"][0:3]
     a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
                       i["c"], i["K_f"], i["B_f"])
     b_p_E, _ = p.pose(fr.end_effector, q)
-    gamma_0, _ = null_space.gamma_0(p, fr, q, qd, b_p_E, i["null_gains"], i["cos_min"])
+    gamma_0, _ = d._gamma_0(i, q, qd, Bf, b_p_E)
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Wf.T @ ldl_forward(L_Bf, hic_law.tip_first(gamma_0))
     tau = d._h(q, qd, arm=True) + gamma_0 + J_S.T @ (i["w_S"] + ldl_solve(Lf, ddf, rhs))
     fast = ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True})
@@ -80,7 +98,7 @@ def build(exact, slow, fast, out_dir: Path, opt=("-O2",)) -> Path:
     src = out_dir / "multirate.c"
     src.write_text(internalize_helpers(mark_unused_parameters(src.read_text())))
     so = out_dir / "libmultirate.so"
-    subprocess.run(["gcc", *WARNINGS, *opt, "-fPIC", "-shared", "-o", str(so), str(src), "-lm"], check=True)
+    subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, *opt, "-shared", "-o", str(so), str(src), "-lm"], check=True)
     return so
 
 
@@ -92,7 +110,7 @@ def deviation(exact, slow, fast, path_states: list[dict], keys, ks=(2, 5, 10, 20
         dev, factors = [], None
         for t, kw in enumerate(path_states):
             if t % k == 0:
-                factors = slow(kw["q"], kw["mu"])
+                factors = slow(*[kw[key] for key in SLOW_INPUTS])
             tau_k = np.array(fast(*[kw[key] for key in keys], factors)).ravel()
             dev.append(np.linalg.norm(tau_k - taus[t]) / max(np.linalg.norm(taus[t]), 1e-300))
         out[str(k)] = dict(max_rel_dev=float(np.max(dev)), median_rel_dev=float(np.median(dev)))

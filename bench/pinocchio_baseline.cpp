@@ -3,8 +3,14 @@
 // Built once into build/bench/libpinbaseline.so (-O3, the exporter's include dirs and defines,
 // -DNDEBUG) and loaded by bench/harness.c, which times them in the same loop as the generated code
 // and checks their outputs against it. Every entry point takes casadi's calling convention
-// (arg[i] = inputs of lwr4plus_hic_tau / lwr4plus_approach_tau in order, res[i] = outputs), so the
-// harness feeds every candidate the same buffers.
+// (arg[i] = inputs of <robot>_hic_tau / <robot>_approach_tau in order, res[i] = outputs), so the
+// harness feeds every candidate the same buffers. hic_tau's inputs (hicgen/symbolic/derivation.py
+// hic_inputs): q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f (arg[0..12]), then the
+// null-space task's inputs (elbow: null_k_z, null_k_att, null_k_d, null_z_offset, null_phi_des;
+// posture: null_q, null_K, null_D), then pivot_bound, mu_fallback, cos_min.
+// Damping (docs/law.md): the exact J_S B^-1 J_S^T is factored; when its smallest pivot is under
+// pivot_bound, it is factored again with + mu_fallback I (a branch here: C++ may branch, the
+// generated graph evaluates both factorizations).
 //
 //   pinb_hic_best      the best straightforward implementation: crba (WORLD: M and the joint
 //                      Jacobians in one pass) + forwardKinematics(q, qd, 0) + rnea for C qd, frame
@@ -20,9 +26,9 @@
 //   pinb_approach_crba tau = C qd + B a with crba + rnea(q, qd, 0) (the generated code's algorithm).
 //
 // Models (docs/law.md, "The payload is environment"): the HIC law's B = M and C qd are those of the
-// arm up to the sensor frame S (ARM_URDF = hicgen.model.arm_urdf: the URDF without the inertias of
-// the S link and its descendants; run.py writes it to build/bench/arm.urdf), its G the whole robot's
-// (URDF); the approach law uses the whole robot's B, C and G. Kinematics (frames, Jacobians, drift)
+// arm up to the sensor frame S (ARM_URDF = hicgen.robot.Robot.arm_urdf_text: the imported URDF without
+// the inertias of the S link and its descendants; run.py writes it to build/bench/<robot>/arm.urdf),
+// its G the whole robot's (Robot.urdf_text); the approach law uses the whole robot's B, C and G. Kinematics (frames, Jacobians, drift)
 // are the same in both models; the HIC baselines take them from the arm model.
 // Gravity: left out iff gravity_in_law == 0 (robot.gravity_compensated_by_robot), via copies of the
 // models with zero gravity for the RNEA passes; when it is in, the HIC law adds G of the whole robot.
@@ -43,10 +49,11 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <vector>
 
 namespace {
 
-constexpr int NV = 7;  // the LWR4+; pinb_create refuses another model
+constexpr int NV = 7;  // 7-DoF arms (LWR4+, Panda); pinb_create refuses another model
 using V3 = Eigen::Vector3d;
 using M3 = Eigen::Matrix3d;
 using V6 = Eigen::Matrix<double, 6, 1>;
@@ -63,7 +70,10 @@ struct Ctx {
   pinocchio::Model model, model_h;  // the whole robot (approach law, G); model_h: for h = C qd [+ G]
   pinocchio::Model arm, arm_h;      // the arm up to S (HIC law: B, C qd, kinematics); arm_h: zero gravity
   pinocchio::Data data, arm_data;
-  pinocchio::FrameIndex S, E, L4, L5;
+  pinocchio::FrameIndex S, E, L4 = 0, L5 = 0;
+  bool elbow;      // null-space task: elbow (L4 altitude, L5 angle) or posture (joint centring)
+  int i_null;      // arg index of the first null-space input (13)
+  int i_pivot;     // arg index of pivot_bound; mu_fallback, cos_min follow
   M3 ws_R_b;
   V3 b_p_ws;
   bool gravity_in_law;
@@ -113,25 +123,44 @@ V6 outer_loop(const double *const *arg, const V6 &x, const V6 &xd, const V3 &ws_
   return a;
 }
 
-// Null space: gamma_0 = J_im^T (diag(0,0,k_z,0,0,k_att) e_im - k_d J_im qd), null_gains =
-// (k_z, k_att, k_d, z_offset, phi_L5_des); returns cos(theta_L5).
-double null_space(Ctx &c, const double *const *arg, const J6 &J_L4, const J6 &J_L5, const V3 &b_p_E, V7 &gamma_0) {
-  const double *ng = arg[13];
+// Null space (docs/law.md). elbow: gamma_0 = J_im^T (diag(0,0,k_z,0,0,k_att) e_im - k_d J_im qd), inputs
+// null_k_z, null_k_att, null_k_d, null_z_offset, null_phi_des; returns cos(theta_L5).
+// posture: gamma_0 = B a_null with a_null = null_K (null_q - q) - null_D qd; returns 1 and a_null
+// (B^-1 gamma_0 = a_null: the baselines use it instead of a solve).
+double null_space(Ctx &c, const double *const *arg, const M7 &B, const V3 &b_p_E, V7 &gamma_0, V7 &a_null) {
+  const int i = c.i_null;
+  if (!c.elbow) {
+    Map7 q(arg[0]), qd(arg[1]), q_null(arg[i]), K_null(arg[i + 1]), D_null(arg[i + 2]);
+    a_null = K_null.cwiseProduct(q_null - q) - D_null.cwiseProduct(qd);
+    gamma_0 = B * a_null;
+    return 1.0;
+  }
+  const double k_z = arg[i][0], k_att = arg[i + 1][0], k_d = arg[i + 2][0], z_off = arg[i + 3][0],
+               phi_des = arg[i + 4][0];
+  J6 J_L4, J_L5;
+  J_L4.setZero(); J_L5.setZero();
+  pinocchio::getFrameJacobian(c.arm, c.arm_data, c.L4, LWA, J_L4);
+  pinocchio::getFrameJacobian(c.arm, c.arm_data, c.L5, LWA, J_L5);
   const auto &oL4 = c.arm_data.oMf[c.L4], &oL5 = c.arm_data.oMf[c.L5];
   double cos_L5;
   V3 Phi_L5 = zyx(oL5.rotation(), cos_L5);
   J6 J_im;
   J_im.topRows<3>() = J_L4.topRows<3>();
-  J_im.bottomRows<3>() = Rates(Phi_L5, cos_L5, arg[15][0]).Tinv() * J_L5.bottomRows<3>();
-  V6 w = -ng[2] * (J_im * Map7(arg[1]));
-  w[2] += ng[0] * (b_p_E[2] + ng[3] - oL4.translation()[2]);
-  w[5] += ng[1] * wrap(ng[4] - Phi_L5[2]);
+  J_im.bottomRows<3>() = Rates(Phi_L5, cos_L5, arg[c.i_pivot + 2][0]).Tinv() * J_L5.bottomRows<3>();
+  V6 w = -k_d * (J_im * Map7(arg[1]));
+  w[2] += k_z * (b_p_E[2] + z_off - oL4.translation()[2]);
+  w[5] += k_att * wrap(phi_des - Phi_L5[2]);
   gamma_0 = J_im.transpose() * w;
   return cos_L5;
 }
 
+// Smallest pivot of the LDL^T of a 6x6 from its LLT (d_j = l_jj^2); -inf when not positive definite.
+double llt_pivot_min(const Eigen::LLT<M6> &llt) {
+  return llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() : -INFINITY;
+}
+
 void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V6 &a, const V3 &ws_F,
-           double pivot_min, double cos_theta, double cos_L5) {
+           double pivot_min, double cos_theta, double cos_null) {
   Eigen::Map<V7>{res[0]} = tau;
   Eigen::Map<V6>{res[1]} = x;
   Eigen::Map<V6>{res[2]} = xd;
@@ -139,15 +168,63 @@ void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V
   Eigen::Map<V3>{res[4]} = ws_F;
   res[5][0] = pivot_min;
   res[6][0] = cos_theta;
-  res[7][0] = cos_L5;
+  res[7][0] = cos_null;
+}
+
+// The operational state of E in ws from J_S (E and S on one body: v_E = v_S + w x r), the drift
+// J_dot_A qd, and the outer loop's a_cmd (docs/law.md).
+struct Op {
+  V3 b_p_E, r, ws_F;
+  V6 x, xd, Jdot_A_qd, a;
+  M3 T;
+  double cos_theta;
+};
+
+Op op_state(const Ctx &c, const double *const *arg, const J6 &J_S, const V6 &b_Jdot_qd_E) {
+  const auto &d = c.arm_data;
+  Op o;
+  o.b_p_E = d.oMf[c.E].translation();
+  o.r = o.b_p_E - d.oMf[c.S].translation();
+  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), o.cos_theta);
+  const Rates rt(Phi, o.cos_theta, arg[c.i_pivot + 2][0]);
+  const M3 Ti = rt.Tinv();
+  o.T = rt.T();
+  const V6 b_V_S = J_S * Map7(arg[1]);
+  const V3 ws_v_E = c.ws_R_b * (b_V_S.head<3>() + b_V_S.tail<3>().cross(o.r)), ws_w = c.ws_R_b * b_V_S.tail<3>();
+  o.x << c.ws_R_b * (o.b_p_E - c.b_p_ws), Phi;
+  const V3 Phi_dot = Ti * ws_w;
+  o.xd << ws_v_E, Phi_dot;
+  o.Jdot_A_qd << c.ws_R_b * b_Jdot_qd_E.head<3>(), Ti * (c.ws_R_b * b_Jdot_qd_E.tail<3>() - rt.Tdot(Phi_dot) * Phi_dot);
+  o.ws_F = c.ws_R_b * Map6(arg[2]).head<3>();
+  o.a = outer_loop(arg, o.x, o.xd, o.ws_F);
+  return o;
+}
+
+// A^-1 u for J_A = A J_S: shift_E_to_S rot_ws^T blkdiag(I, T) u.
+V6 A_inv_times(const Ctx &c, const Op &o, const V6 &u) {
+  const V3 b_u_w = c.ws_R_b.transpose() * (o.T * u.tail<3>());
+  V6 out;
+  out << c.ws_R_b.transpose() * u.head<3>() + o.r.cross(b_u_w), b_u_w;
+  return out;
+}
+
+// The frame Jacobian J_S and E's classical acceleration, after a forward pass with (q, qd, 0) on arm_data.
+void sensor_kinematics(Ctx &c, J6 &J_S, V6 &b_Jdot_qd_E) {
+  for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(c.arm, c.arm_data, f);
+  J_S.setZero();
+  pinocchio::getFrameJacobian(c.arm, c.arm_data, c.S, LWA, J_S);
+  b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(c.arm, c.arm_data, c.E, LWA).toVector();
 }
 
 }  // namespace
 
 extern "C" {
 
+// null_task: 0 elbow (L4, L5 = its frames), 1 posture (L4, L5 unused); n_null_inputs: how many inputs
+// the task has (5 or 3), so pivot_bound is arg[13 + n_null_inputs].
 void *pinb_create(const char *urdf, const char *arm_urdf, const char *S, const char *E, const char *L4, const char *L5,
-                  const double *b_p_ws, const double *b_R_ws_rowmajor, int gravity_in_law) {
+                  const double *b_p_ws, const double *b_R_ws_rowmajor, int gravity_in_law, int null_task,
+                  int n_null_inputs) {
   try {
     auto *c = new Ctx;
     pinocchio::urdf::buildModel(urdf, c->model);
@@ -159,22 +236,36 @@ void *pinb_create(const char *urdf, const char *arm_urdf, const char *S, const c
         delete c;
         return nullptr;
       }
+    c->elbow = null_task == 0;
+    c->i_null = 13;
+    c->i_pivot = 13 + n_null_inputs;
+    if ((c->elbow && n_null_inputs != 5) || (!c->elbow && n_null_inputs != 3)) {
+      std::fprintf(stderr, "pinb_create: null task %d with %d inputs\n", null_task, n_null_inputs);
+      delete c;
+      return nullptr;
+    }
     c->model_h = c->model;
     if (!gravity_in_law) c->model_h.gravity.setZero();
     c->arm_h = c->arm;
     c->arm_h.gravity.setZero();  // C qd of the arm; G (if in the law) is the whole robot's
     c->data = pinocchio::Data(c->model);
     c->arm_data = pinocchio::Data(c->arm);
-    c->S = c->arm.getFrameId(S);
-    c->E = c->arm.getFrameId(E);
-    c->L4 = c->arm.getFrameId(L4);
-    c->L5 = c->arm.getFrameId(L5);
-    for (auto f : {c->S, c->E, c->L4, c->L5})
-      if (f >= (pinocchio::FrameIndex)c->arm.nframes || c->model.frames[f].name != c->arm.frames[f].name) {
-        std::fprintf(stderr, "pinb_create: frames of %s and %s differ\n", urdf, arm_urdf);
+    std::vector<const char *> names = {S, E};
+    if (c->elbow) names.insert(names.end(), {L4, L5});
+    std::vector<pinocchio::FrameIndex> ids;
+    for (auto *name : names) {
+      if (!c->arm.existFrame(name) || !c->model.existFrame(name) ||
+          c->arm.getFrameId(name) != c->model.getFrameId(name)) {
+        std::fprintf(stderr, "pinb_create: frame %s missing, or not the same in %s and %s\n", name, urdf, arm_urdf);
         delete c;
         return nullptr;
       }
+      ids.push_back(c->arm.getFrameId(name));
+    }
+    c->S = ids[0];
+    c->E = ids[1];
+    c->L4 = c->elbow ? ids[2] : c->S;  // posture: S placeholders (updated, unused)
+    c->L5 = c->elbow ? ids[3] : c->S;
     const auto &fS = c->arm.frames[c->S];
     c->contact.emplace_back(pinocchio::CONTACT_6D, c->arm, fS.parentJoint, fS.placement, pinocchio::LOCAL);
     c->contact_data.emplace_back(c->contact.back());
@@ -195,53 +286,31 @@ int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
   auto &d = c.arm_data;
   Map7 q(arg[0]), qd(arg[1]);
   Map6 w_S(arg[2]);
-  const double mu = arg[14][0], cos_min = arg[15][0];
+  const double pivot_bound = arg[c.i_pivot][0], mu_fallback = arg[c.i_pivot + 1][0];
 
   pinocchio::crba(m, d, q, pinocchio::Convention::WORLD);  // data.M (upper, arm) and data.J
   pinocchio::forwardKinematics(m, d, q, qd, c.zero);       // oMi, v, a (qdd = 0)
   V7 h = pinocchio::rnea(c.arm_h, d, q, qd, c.zero);       // C qd of the arm
   if (c.gravity_in_law) h += pinocchio::computeGeneralizedGravity(c.model, c.data, q);  // G: whole robot
-  for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(m, d, f);
-  J6 J_S, J_L4, J_L5;
-  J_S.setZero(); J_L4.setZero(); J_L5.setZero();
-  pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
-  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
-  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
-  const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
-
-  // operational state of E in ws; ws twist of E from J_S (same body): v_E = v_S + w x r
-  const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
-  double cos_theta;
-  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), cos_theta);
-  const Rates rt(Phi, cos_theta, cos_min);
-  const M3 Ti = rt.Tinv();
-  const V6 b_V_S = J_S * qd;
-  const V3 ws_v_E = c.ws_R_b * (b_V_S.head<3>() + b_V_S.tail<3>().cross(r)), ws_w = c.ws_R_b * b_V_S.tail<3>();
-  V6 x, xd, Jdot_A_qd;
-  x << c.ws_R_b * (b_p_E - c.b_p_ws), Phi;
-  const V3 Phi_dot = Ti * ws_w;
-  xd << ws_v_E, Phi_dot;
-  Jdot_A_qd << c.ws_R_b * b_Jdot_qd_E.head<3>(),
-      Ti * (c.ws_R_b * b_Jdot_qd_E.tail<3>() - rt.Tdot(Phi_dot) * Phi_dot);
-  const V3 ws_F = c.ws_R_b * w_S.head<3>();
-  const V6 a = outer_loop(arg, x, xd, ws_F);
-  V7 gamma_0;
-  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
-
-  // inner loop: one LLT of B, one of Lambda_S^-1; Lambda_A = Lambda_S A^-1
+  J6 J_S;
+  V6 b_Jdot_qd_E;
+  sensor_kinematics(c, J_S, b_Jdot_qd_E);
+  const Op o = op_state(c, arg, J_S, b_Jdot_qd_E);
   const M7 B = d.M.selfadjointView<Eigen::Upper>();
+  V7 gamma_0, a_null;
+  const double cos_null = null_space(c, arg, B, o.b_p_E, gamma_0, a_null);
+
+  // inner loop: one LLT of B, one of Lambda_S^-1 (a second one with + mu_fallback I under pivot_bound)
   const Eigen::LLT<M7> llt_B(B);
   const Eigen::Matrix<double, NV, 6> Binv_JT = llt_B.solve(J_S.transpose());
-  const M6 Lsi = J_S * Binv_JT + mu * M6::Identity();
-  const Eigen::LLT<M6> llt_L(Lsi);
-  const double pivot_min = llt_L.matrixLLT().diagonal().cwiseAbs2().minCoeff();  // = min D of LDL^T
-  const V6 u = a - Jdot_A_qd;  // A^-1 u = shift_E_to_S rot_ws^T blkdiag(I, T) u
-  const V3 b_u_w = c.ws_R_b.transpose() * (rt.T() * u.tail<3>());
-  V6 Ainv_u;
-  Ainv_u << c.ws_R_b.transpose() * u.head<3>() + r.cross(b_u_w), b_u_w;
-  const V6 wrench = llt_L.solve(Ainv_u - Binv_JT.transpose() * gamma_0);
+  const M6 Lsi = J_S * Binv_JT;
+  Eigen::LLT<M6> llt_L(Lsi);
+  const double pivot_min = llt_pivot_min(llt_L);
+  if (!(pivot_min >= pivot_bound)) llt_L.compute(Lsi + mu_fallback * M6::Identity());
+  const V6 J_Binv_gamma_0 = c.elbow ? V6(Binv_JT.transpose() * gamma_0) : V6(J_S * a_null);
+  const V6 wrench = llt_L.solve(A_inv_times(c, o, o.a - o.Jdot_A_qd) - J_Binv_gamma_0);
   const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
-  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  write(res, tau, o.x, o.xd, o.a, o.ws_F, pivot_min, o.cos_theta, cos_null);
   return 0;
 }
 
@@ -251,54 +320,41 @@ int pinb_hic_delassus(void *ctx, const double *const *arg, double *const *res) {
   auto &d = c.arm_data;
   Map7 q(arg[0]), qd(arg[1]);
   Map6 w_S(arg[2]);
-  const double mu = arg[14][0], cos_min = arg[15][0];
+  const double pivot_bound = arg[c.i_pivot][0], mu_fallback = arg[c.i_pivot + 1][0];
 
   pinocchio::forwardKinematics(m, d, q, qd, c.zero);       // oMi, v, a (qdd = 0)
   V7 h = pinocchio::rnea(c.arm_h, d, q, qd, c.zero);       // C qd of the arm
   if (c.gravity_in_law) h += pinocchio::computeGeneralizedGravity(c.model, c.data, q);  // G: whole robot
   pinocchio::computeJointJacobians(m, d, q);
-  for (auto f : {c.S, c.E, c.L4, c.L5}) pinocchio::updateFramePlacement(m, d, f);
-  J6 J_S, J_L4, J_L5;
-  J_S.setZero(); J_L4.setZero(); J_L5.setZero();
-  pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
-  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
-  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
-  const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
+  J6 J_S;
+  V6 b_Jdot_qd_E;
+  sensor_kinematics(c, J_S, b_Jdot_qd_E);
+  const Op o = op_state(c, arg, J_S, b_Jdot_qd_E);
+  V7 gamma_0, a_null;
+  M7 B;  // posture: gamma_0 = B a_null by rnea(q, 0, a_null) without gravity (O(n)), no CRBA
+  double cos_null = 1.0;
+  if (c.elbow) {
+    cos_null = null_space(c, arg, B, o.b_p_E, gamma_0, a_null);
+  } else {
+    Map7 q_null(arg[c.i_null]), K_null(arg[c.i_null + 1]), D_null(arg[c.i_null + 2]);
+    a_null = K_null.cwiseProduct(q_null - q) - D_null.cwiseProduct(qd);
+    gamma_0 = pinocchio::rnea(c.arm_h, c.delassus_data, q, c.zero, a_null);
+  }
 
-  const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
-  double cos_theta;
-  const V3 Phi = zyx(c.ws_R_b * d.oMf[c.E].rotation(), cos_theta);
-  const Rates rt(Phi, cos_theta, cos_min);
-  const M3 Ti = rt.Tinv();
-  const V6 b_V_S = J_S * qd;
-  const V3 ws_v_E = c.ws_R_b * (b_V_S.head<3>() + b_V_S.tail<3>().cross(r)), ws_w = c.ws_R_b * b_V_S.tail<3>();
-  V6 x, xd, Jdot_A_qd;
-  x << c.ws_R_b * (b_p_E - c.b_p_ws), Phi;
-  const V3 Phi_dot = Ti * ws_w;
-  xd << ws_v_E, Phi_dot;
-  Jdot_A_qd << c.ws_R_b * b_Jdot_qd_E.head<3>(),
-      Ti * (c.ws_R_b * b_Jdot_qd_E.tail<3>() - rt.Tdot(Phi_dot) * Phi_dot);
-  const V3 ws_F = c.ws_R_b * w_S.head<3>();
-  const V6 a = outer_loop(arg, x, xd, ws_F);
-  V7 gamma_0;
-  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
-
-  // Lambda_S^-1 in S axes by the OSIM recursion, rotated to base axes; B^-1 gamma_0 by ABA (v = 0, no gravity)
+  // Lambda_S^-1 in S axes by the OSIM recursion, rotated to base axes; B^-1 gamma_0 by ABA (v = 0, no
+  // gravity) for the elbow task (posture: B^-1 gamma_0 = a_null)
   M6 Lsi_S;
   pinocchio::computeDelassusMatrix(m, c.delassus_data, q, c.contact, c.contact_data, Lsi_S, 0.0);
   M6 rot = M6::Zero();
   rot.topLeftCorner<3, 3>() = rot.bottomRightCorner<3, 3>() = d.oMf[c.S].rotation();
-  const M6 Lsi = rot * Lsi_S.selfadjointView<Eigen::Upper>() * rot.transpose() + mu * M6::Identity();
-  const V7 Binv_gamma_0 = pinocchio::aba(c.arm_h, c.delassus_data, q, c.zero, gamma_0);
-  const Eigen::LLT<M6> llt_L(Lsi);
-  const double pivot_min = llt_L.matrixLLT().diagonal().cwiseAbs2().minCoeff();
-  const V6 u = a - Jdot_A_qd;
-  const V3 b_u_w = c.ws_R_b.transpose() * (rt.T() * u.tail<3>());
-  V6 Ainv_u;
-  Ainv_u << c.ws_R_b.transpose() * u.head<3>() + r.cross(b_u_w), b_u_w;
-  const V6 wrench = llt_L.solve(Ainv_u - J_S * Binv_gamma_0);
+  const M6 Lsi = rot * Lsi_S.selfadjointView<Eigen::Upper>() * rot.transpose();
+  Eigen::LLT<M6> llt_L(Lsi);
+  const double pivot_min = llt_pivot_min(llt_L);
+  if (!(pivot_min >= pivot_bound)) llt_L.compute(Lsi + mu_fallback * M6::Identity());
+  const V7 Binv_gamma_0 = c.elbow ? V7(pinocchio::aba(c.arm_h, c.delassus_data, q, c.zero, gamma_0)) : a_null;
+  const V6 wrench = llt_L.solve(A_inv_times(c, o, o.a - o.Jdot_A_qd) - J_S * Binv_gamma_0);
   const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
-  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  write(res, tau, o.x, o.xd, o.a, o.ws_F, pivot_min, o.cos_theta, cos_null);
   return 0;
 }
 
@@ -308,7 +364,7 @@ int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   auto &d = c.arm_data;
   Map7 q(arg[0]), qd(arg[1]);
   Map6 w_S(arg[2]);
-  const double mu = arg[14][0], cos_min = arg[15][0];
+  const double pivot_bound = arg[c.i_pivot][0], mu_fallback = arg[c.i_pivot + 1][0], cos_min = arg[c.i_pivot + 2][0];
 
   pinocchio::computeMinverse(m, d, q);
   M7 Binv = d.Minv;
@@ -318,12 +374,10 @@ int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   pinocchio::computeJointJacobians(m, d, q);
   pinocchio::forwardKinematics(m, d, q, qd, c.zero);
   pinocchio::updateFramePlacements(m, d);
-  J6 J_S, J_E, J_L4, J_L5;
-  J_S.setZero(); J_E.setZero(); J_L4.setZero(); J_L5.setZero();
+  J6 J_S, J_E;
+  J_S.setZero(); J_E.setZero();
   pinocchio::getFrameJacobian(m, d, c.S, LWA, J_S);
   pinocchio::getFrameJacobian(m, d, c.E, LWA, J_E);
-  pinocchio::getFrameJacobian(m, d, c.L4, LWA, J_L4);
-  pinocchio::getFrameJacobian(m, d, c.L5, LWA, J_L5);
   const V6 b_Jdot_qd_E = pinocchio::getFrameClassicalAcceleration(m, d, c.E, LWA).toVector();
 
   const V3 b_p_E = d.oMf[c.E].translation(), r = b_p_E - d.oMf[c.S].translation();
@@ -346,30 +400,33 @@ int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   const V6 Jdot_A_qd = blk_TiTdTi * (ws_J_E * qd) + blk_Ti * rot_ws * b_Jdot_qd_E;
   const V3 ws_F = c.ws_R_b * w_S.head<3>();
   const V6 a = outer_loop(arg, x, xd, ws_F);
-  V7 gamma_0;
-  const double cos_L5 = null_space(c, arg, J_L4, J_L5, b_p_E, gamma_0);
+  V7 gamma_0, a_null;
+  M7 B = M7::Zero();  // posture: gamma_0 = B a_null with B by crba (the reference's formula)
+  if (!c.elbow) B = pinocchio::crba(m, d, q).selfadjointView<Eigen::Upper>();
+  const double cos_null = null_space(c, arg, B, b_p_E, gamma_0, a_null);
 
-  const M6 A = blk_Ti * rot_ws * shift;
-  const M6 Lsi = J_S * Binv * J_S.transpose() + mu * M6::Identity();
-  const M6 Lambda_S = Lsi.inverse();
-  const M6 Lambda_A = (J_A * Binv * J_S.transpose() + mu * A).inverse();
-  const Eigen::Matrix<double, NV, 6> Jbar_S = Binv * J_S.transpose() * Lambda_S;
-  const M7 N = M7::Identity() - J_S.transpose() * Jbar_S.transpose();
-  const V7 tau = h + J_S.transpose() * (Lambda_A * a - Lambda_A * Jdot_A_qd + w_S) + N * gamma_0;
-  // pivot_min: smallest pivot of the unpivoted LDL^T of Lambda_S^-1 (as the reference reports it)
+  // pivot_min: smallest pivot of the unpivoted LDL^T of the exact Lambda_S^-1 (as the reference reports it)
+  const M6 Lsi_exact = J_S * Binv * J_S.transpose();
   double dpiv[6], L[6][6], pivot_min = INFINITY;
   for (int j = 0; j < 6; ++j) {
-    double s = Lsi(j, j);
+    double s = Lsi_exact(j, j);
     for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k] * dpiv[k];
     dpiv[j] = s;
     pivot_min = std::fmin(pivot_min, s);
     for (int i = j + 1; i < 6; ++i) {
-      double t = Lsi(i, j);
+      double t = Lsi_exact(i, j);
       for (int k = 0; k < j; ++k) t -= L[i][k] * L[j][k] * dpiv[k];
       L[i][j] = t / s;
     }
   }
-  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_L5);
+  const double mu = pivot_min >= pivot_bound ? 0.0 : mu_fallback;
+  const M6 A = blk_Ti * rot_ws * shift;
+  const M6 Lambda_S = (Lsi_exact + mu * M6::Identity()).inverse();
+  const M6 Lambda_A = (J_A * Binv * J_S.transpose() + mu * A).inverse();
+  const Eigen::Matrix<double, NV, 6> Jbar_S = Binv * J_S.transpose() * Lambda_S;
+  const M7 N = M7::Identity() - J_S.transpose() * Jbar_S.transpose();
+  const V7 tau = h + J_S.transpose() * (Lambda_A * a - Lambda_A * Jdot_A_qd + w_S) + N * gamma_0;
+  write(res, tau, x, xd, a, ws_F, pivot_min, cos_theta, cos_null);
   return 0;
 }
 

@@ -18,11 +18,11 @@ BEFORE = dict(date="2026-12-13", commit="4ba75ee", total_ops=3226, sx_instructio
                   "B(q) of the arm (CRBA)": 524,
                   "operational state: Euler ZYX, T, x, xd, A^-1, Jdot_A qd": 165,
                   "outer loop a_cmd (HIC)": 75,
-                  "null space gamma_0": 141,
+                  "null space gamma_0 (elbow)": 141,
                   "LDL^T of B (7x7)": 197,
                   "Y = L_B^-1 J_S^T (forward substitution, 6 columns)": 215,
-                  "J_S B^-1 J_S^T = Y^T D_B^-1 Y + mu I (upper triangle)": 285,
-                  "LDL^T of Lambda_S^-1 (6x6) + pivot_min": 125,
+                  "J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle)": 285,  # then: + mu I, mu an input
+                  "LDL^T of the exact Lambda_S^-1 (6x6) + pivot_min": 125,  # then: the only 6x6 LDL^T
                   "rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)": 300,
                   "(correction: intermediates exposed for this profile only)": -49})
 
@@ -45,9 +45,11 @@ def table(r: dict) -> str:
     L = [f"### hicgen bench: {robot} ({r['n']} joints), {r['date']}", "",
          f"Machine: {m['cpu']}, {m['cores']} cores, {m['mem_mib']} MiB, hypervisor {m['hypervisor']}, Linux {m['kernel']}; "
          f"gcc {m['gcc']}, Python {m['python']}, pinocchio {m['pinocchio']}, casadi {m['casadi']}, numpy {m['numpy']}; "
-         f"load average at start {m['loadavg_at_start']} (shared machine). Law: `{r['generated']}`.", "",
+         f"load average at start {m['loadavg_at_start']} (shared machine). Law: `{r['generated']}` "
+         f"(null-space task {r.get('null_task')}, G {'in' if r['gravity_in_law'] else 'not in'} the law).", "",
          f"C/C++: {r['harness']['batches']} interleaved rounds x {r['harness']['calls_per_batch']} calls on "
-         f"{r['harness']['states']} random states (mu = 0, pivot >= the runtime bound); per-call time of each batch, "
+         f"{r['harness']['states']} random states (the LDL pivot of J_S B^-1 J_S^T >= pivot_bound: the exact law); "
+         "per-call time of each batch, "
          "median [min, max] over batches. Python: interleaved rounds of ~4 ms batches. Generated library builds: "
          + ", ".join(f"`{k}` = {v}" for k, v in flags.items()) + f" (`O2` is the default build).", ""]
 
@@ -75,7 +77,8 @@ def table(r: dict) -> str:
                        irs(irk) if irk else "-", dev(key)]))
     for label, key in (("pin + numpy reference (Python)", "reference_hic"), ("casadi VM, Function.call (Python)", "casadi_vm_hic"),
                        ("Python: ctrl.law.hic_tau (ctypes, C -O2)", "ctypes_law_hic"),
-                       ("Python: runtime().step_hic (ctypes, C -O2)", "ctypes_step_hic")):
+                       ("Python: runtime().step_hic (ctypes, C -O2)", "ctypes_step_hic"),
+                       ("Python: runtime().fast().hic() (bound buffers, C -O2)", "fast_step_hic")):
         c = py[key]
         L.append(_row([label, _us(c["median_ns"]), _us(c["min_ns"]), _us(c["max_ns"]), f"{best / c['median_ns']:.3f}x", "-",
                        f"{d['generated_vs_python_reference']['max']:.1e} (generated vs this)" if key == "reference_hic"
@@ -85,6 +88,7 @@ def table(r: dict) -> str:
               + ", ".join(f"{k} {_us(v)} µs" for k, v in r["pinocchio_cpp_ns_by_candidate"].items()) + "). "
               f"Python-side cost of one call into the imported controller (ctypes time minus C time): "
               f"law hic_tau {_us(ov['law_hic'])} µs, runtime step_hic {_us(ov['step_hic'])} µs, "
+              f"FastStep.hic {_us(ov['fast_step_hic'])} µs, "
               f"law approach_tau {_us(ov['law_approach'])} µs.", ""]
 
     L += [_row(["Approach step (law approach_tau)", "median µs", "min µs", "max µs", "Pinocchio rnea / this", "max rel dev vs generated O2"]),
@@ -144,7 +148,7 @@ def table(r: dict) -> str:
           "", "x86 instructions per HIC call (callgrind): " + ", ".join(
               f"{k} {v:.0f}" if v else f"{k} n/a" for k, v in ir.items()) + ".", ""]
 
-    L += _levers(r) + _adversarial(r) + _multirate(r)
+    L += _levers(r) + _adversarial(r) + _runtime_worst(r) + _multirate(r)
 
     cc = r["gcc_compile_s"]
     gt = r["make_generate"]
@@ -154,9 +158,10 @@ def table(r: dict) -> str:
     if not cold.get("ran") and cold.get("previous_run"):
         pr = cold["previous_run"]
         cold = dict(pr, ran=True, note=f" [not re-run ({cold['reason']}); measured {pr['date']}]")
-    cold_s = (f"{cold['total_s']:.1f} s (exporter compile {cold['exporter_compile_s']:.1f} s + export {cold['export_s']:.1f} s + "
-              f"generate {cold['generate_s']:.1f} s; output identical to {r['generated']}: {cold['output_equals_committed']}){cold.get('note', '')}"
-              if cold.get("ran") else f"not run ({cold.get('reason')})")
+    cold_s = (f"{cold['total_s']:.1f} s (exporter compile {cold['exporter_compile_s']:.1f} s + export and generate "
+              f"{cold['export_and_generate_s']:.1f} s; output identical to {r['generated']}: {cold['output_equals_committed']})"
+              f"{cold.get('note', '')}" if cold.get("ran") and "export_and_generate_s" in cold
+              else f"not run ({cold.get('reason')})")
     L += ["**Build**: gcc -c of the generated sources: " + ", ".join(f"{k} {v:.2f} s" for k, v in cc.items()) + ". "
           f"`make generate` warm {gt['warm_s']:.1f} s (output identical to {r['generated']}: {gt['warm_output_equals_committed']}); "
           f"cold {cold_s}." + (f" Pinocchio baseline compile {r['pinocchio_baseline_compile_s']:.0f} s."
@@ -165,9 +170,10 @@ def table(r: dict) -> str:
     lp = r["closed_loop"]
     if lp.get("measured"):
         ps = lp["per_step_us"]
-        L += [f"**Closed loop** (MuJoCo twin, 1 kHz, generated controller through Python/ctypes, {lp['simulated_s']:.0f} s): "
-              f"**{lp['sim_s_per_wall_s']:.1f} simulated s per wall s**; per step {ps['total']:.1f} µs = step_hic call "
-              f"{ps['controller_python_call']:.1f} + mj_step {ps['mj_step']:.1f} + loop {ps['loop_other']:.1f}. "
+        L += [f"**Closed loop** (hicgen.sim.plant.TwinPlant at 1 kHz, the runtime through Runtime.fast(), no logging, "
+              f"{lp['simulated_s']:.0f} s): **{lp['sim_s_per_wall_s']:.1f} simulated s per wall s**; per step "
+              f"{ps['total']:.1f} µs = plant.read {ps['plant_read']:.1f} + step_hic {ps['controller_fast_step']:.1f} + "
+              f"plant.apply {ps['plant_apply']:.1f} + plant.step (physics) {ps['plant_step']:.1f} + loop {ps['loop_other']:.1f}. "
               f"Scenario: {lp['scenario']}; status bits seen {lp['status_bits']}, final ws_F {[round(x, 2) for x in lp['final_ws_F']]} N.", ""]
     else:
         L += [f"**Closed loop**: not measured ({lp.get('reason')}).", ""]
@@ -185,7 +191,10 @@ def table(r: dict) -> str:
     L += [f"**Targets** (issue 11): >= 5x best Pinocchio C++ at the default build: {'met' if t['speedup_ge_5'] else 'missed'} "
           f"({r['speedup_vs_pinocchio_cpp']:.2f}x; at v3: {r['speedup_vs_pinocchio_cpp_by_flags'].get('v3', float('nan')):.2f}x); "
           f"<= 4.6k x86 instructions per call (callgrind, default build): {'met' if t['callgrind_le_4600'] else 'missed'} "
-          f"({irs('gen_O2')}; v3 {irs('gen_v3')}); worst case over the adversarial inputs <= 1.5x nominal (law alone): "
+          f"({irs('gen_O2')}; v3 {irs('gen_v3')}); runtime step_hic's worst case over the adversarial inputs <= 1.5x "
+          "its nominal median: " + ", ".join(f"{k} {'met' if v else 'missed'} ({_worst_ratio(r, k):.2f}x)"
+                                             for k, v in t.get("runtime_worst_case_le_1_5x", {}).items())
+          + "; the law alone (no FTZ/DAZ): "
           + ", ".join(f"{k} {'met' if v else 'missed'}" for k, v in t["worst_case_le_1_5x"].items())
           + f"; accuracy <= 1e-10 vs the reference where cond(Λ_S) <= 1e6: {'met' if t['rel_dev_le_1e_10_cond_le_1e6'] else 'missed'} "
           f"(max {fmt(rd['max_cond_le_1e6'])}).", ""]
@@ -226,6 +235,39 @@ def _adversarial(r) -> list[str]:
                       + [f"{adv[lab][c]['ratio_to_nominal']:.2f}x" for lab in labels]))
     L += ["", "Worst case: " + "; ".join(f"{lab}: {adv[lab]['_worst']['case']} ({adv[lab]['_worst']['ratio_to_nominal']:.2f}x)"
                                          for lab in labels) + ".", ""]
+    return L
+
+
+def _did(st) -> str:
+    warn = [b for b in st["status_bits"] if b not in st["latched"] and b != "FAULT_LATCHED"]
+    react = st["reaction"] if st["reaction"] != "NONE" else "no reaction"
+    return f"{react}" + (f": {', '.join(st['latched'])}" if st["latched"] else "") + (f"; {', '.join(warn)}" if warn else "")
+
+
+def _worst_ratio(r, label) -> float:
+    return r["runtime_worst_case"]["by_build"][label]["_worst"]["ratio_to_nominal"]
+
+
+def _runtime_worst(r) -> list[str]:
+    w = r.get("runtime_worst_case")
+    if not w:
+        return []
+    builds = list(w["by_build"])
+    L = [f"The runtime's `{r['robot']}_step_hic` over adversarial input sequences (bench/step_worst.py: a fresh controller "
+         "per class with the config's parameters and a calibrated payload, an untimed lead-in, then "
+         f"{w['batches']} interleaved rounds x {w['calls_per_batch']} steps): median ns per step and its ratio to the "
+         f"build's nominal median; p99 of {w['single_steps']} single steps timed one by one; the status bits seen "
+         "(reaction at the end: latched faults; warnings). `_noftz`: a bench-only copy of the runtime without FTZ/DAZ.", "",
+         _row(["input sequence"] + [f"{b} ns" for b in builds] + [f"{b} / nominal" for b in builds]
+              + [f"p99 {builds[0]} ns", f"what the runtime did ({builds[0]})"]),
+         _row(["---"] * (3 + 2 * len(builds)))]
+    for c in w["classes"]:
+        first = w["by_build"][builds[0]][c]
+        L.append(_row([c] + [f"{w['by_build'][b][c]['median_ns']:.0f}" for b in builds]
+                      + [f"{w['by_build'][b][c]['ratio_to_nominal']:.2f}x" for b in builds]
+                      + [f"{first['single_step_ns']['p99']:.0f}", _did(first)]))
+    L += ["", "Worst class: " + "; ".join(f"{b}: {w['by_build'][b]['_worst']['case']} "
+                                          f"({w['by_build'][b]['_worst']['ratio_to_nominal']:.2f}x)" for b in builds) + ".", ""]
     return L
 
 

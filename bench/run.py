@@ -13,8 +13,9 @@ closed-loop throughput in the MuJoCo twin. Writes out/bench/<robot>/bench.json, 
 robot's results section of bench/README.md, and prints the table. Benchmarks report; nothing here
 fails on a number.
 
-Another robot: `--config build/panda/robot.toml` (bench/panda_setup.py writes it); its law is
-generated into build/<robot>/generated when the robot has no generated/<robot>/.
+Another robot: `--config hicgen/robots/panda/robot.toml` (every shipped robot has its generated/<robot>/;
+a robot without one is generated into build/bench/<robot>/generated). hic_tau's inputs are read from the
+manifest (the null-space task decides them: hicgen.symbolic.derivation.hic_inputs).
 """
 
 from __future__ import annotations
@@ -40,10 +41,12 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(BENCH))
 
 from hicgen import load_controller  # noqa: E402
-from hicgen.codegen.build import WARNINGS, build_library  # noqa: E402
-from hicgen.config import load_robot_config  # noqa: E402
-from hicgen.model import arm_urdf, b_R_ws, load_model  # noqa: E402
+from hicgen.artifacts import ensure_primitives  # noqa: E402
+from hicgen.codegen.build import BASE_FLAGS, WARNINGS, build_library  # noqa: E402
 from hicgen.reference import ReferenceLaw  # noqa: E402
+from hicgen.robot import Robot  # noqa: E402
+
+EXPORTER = ROOT / "build" / "exporter" / "hicgen-export"  # hicgen/exporter/build.mk's EXPORTER
 
 PY = sys.executable
 NATIVE = ("-O3", "-march=native")
@@ -60,9 +63,9 @@ FLAG_SETS = FLAG_SETS + CLANG_SETS
 STEP_LABELS = ("O2", "v3")            # runtime steps timed for these builds
 CALLGRIND_GEN = ("O2", "v3", "O2_nomath") + tuple(label for label, _ in CLANG_SETS)  # valgrind: no AVX-512 (native)
 PIN_HIC = ("pin_best", "pin_delassus", "pin_literal")
-HIC_KEYS = ["q", "qd", "w_S", "x_des", "xd_des", "xdd_des", "F_des", "s", "K", "D", "c", "K_f", "B_f", "null_gains",
-            "mu", "cos_min"]
 APP_KEYS = ["q", "qd", "q_d", "qd_d", "qdd_d", "K_p", "K_d"]
+NULL_TASK_ID = {"elbow": 0, "posture": 1}  # bench/pinocchio_baseline.cpp's pinb_create
+HIC_OUTPUTS = ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_null")
 
 
 def log(msg: str) -> None:
@@ -122,30 +125,44 @@ def gcc_compile_times(gen: Path) -> dict:
     """Wall time of one cold gcc -c of each generated source, with the library's flags."""
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for label, opt in FLAG_SETS[:2] + FLAG_SETS[-1:]:
+        for label, opt in FLAG_SETS[:2]:
             for src in sorted(gen.glob("*.c")):
                 out[f"{src.name} {' '.join(opt)}"] = timed(
-                    ["gcc", *WARNINGS, *opt, "-fPIC", "-c", str(src), "-o", f"{tmp}/x.o", f"-I{gen}"])
+                    ["gcc", *WARNINGS, *BASE_FLAGS, *opt, "-c", str(src), "-o", f"{tmp}/x.o", f"-I{gen}"])
     return out
 
 
 # ------------------------------------------------------------------ states
-def random_states(ref: ReferenceLaw, model, cfg, K: int, rng, n_null: int) -> tuple[list[dict], list[dict], int]:
-    """K random hic_tau input sets (mu = 0: the runtime's exact law), with the LDL pivot of
-    J_S B^-1 J_S^T above the runtime's fallback bound (else the runtime would use mu > 0)."""
-    n, ctrl_cfg = model.nv, cfg.controller
-    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
-    pivot_bound = float(ctrl_cfg["pivot_min"][0])
+def law_state(rng, robot: Robot, null_task: str) -> dict:
+    """One random hic_tau input set: q uniform in the joint limits, random rates, gains and references,
+    the runtime's pivot_bound, mu_fallback and cos_min from the config."""
+    n, p = robot.n, robot.params
+    kw = dict(q=rng.uniform(robot.q_lower, robot.q_upper), qd=rng.normal(0, 1.0, n), w_S=rng.normal(0, 10.0, 6),
+              x_des=np.r_[rng.uniform(-0.5, 0.5, 3), rng.uniform(-3.0, 3.0, 3)], xd_des=rng.normal(0, 0.5, 6),
+              xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
+              K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3),
+              K_f=rng.uniform(0, 5, 3), B_f=rng.uniform(0, 60, 3))
+    if null_task == "elbow":
+        kw.update(null_k_z=rng.uniform(0, 5), null_k_att=rng.uniform(0, 5), null_k_d=rng.uniform(0, 5),
+                  null_z_offset=rng.uniform(-0.3, 0.3), null_phi_des=rng.uniform(-np.pi, np.pi))
+    else:
+        kw.update(null_q=rng.uniform(robot.q_lower, robot.q_upper), null_K=rng.uniform(0, 20, n),
+                  null_D=rng.uniform(0, 10, n))
+    kw.update(pivot_bound=float(p["pivot_min"][0]), mu_fallback=float(p["mu_fallback"][0]),
+              cos_min=float(p["cos_min"][0]))
+    return kw
+
+
+def random_states(ref: ReferenceLaw, robot: Robot, K: int, rng, null_task: str) -> tuple[list[dict], list[dict], int]:
+    """K random hic_tau input sets with the LDL pivot of J_S B^-1 J_S^T at or above the runtime's
+    pivot_bound (the exact law: under it the law switches to the damped one, timed as its own
+    adversarial class), and K approach_tau sets."""
+    n = robot.n
+    lo, hi = robot.q_lower, robot.q_upper
     hic, rejected = [], 0
     while len(hic) < K:
-        kw = dict(q=rng.uniform(lo, hi), qd=rng.normal(0, 1.0, n), w_S=rng.normal(0, 10.0, 6),
-                  x_des=np.r_[rng.uniform(-0.5, 0.5, 3), rng.uniform(-3.0, 3.0, 3)], xd_des=rng.normal(0, 0.5, 6),
-                  xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
-                  K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3),
-                  K_f=rng.uniform(0, 5, 3), B_f=rng.uniform(0, 60, 3),
-                  null_gains=np.r_[rng.uniform(0, 5, 3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)][:n_null], mu=0.0,
-                  cos_min=float(ctrl_cfg["cos_min"][0]))
-        if ref.hic_tau(**kw)["pivot_min"] < pivot_bound:
+        kw = law_state(rng, robot, null_task)
+        if ref.hic_tau(**kw)["pivot_min"] < kw["pivot_bound"]:
             rejected += 1
             continue
         hic.append(kw)
@@ -156,24 +173,26 @@ def random_states(ref: ReferenceLaw, model, cfg, K: int, rng, n_null: int) -> tu
 
 def runtime_path(ref: ReferenceLaw, hic: list[dict], ctrl, K_rt: int, rng) -> tuple[np.ndarray, dict]:
     """A smooth periodic 1 kHz joint path (0.5 Hz, 0.1 rad) around a well-conditioned state, with
-    w_meas and HIC references (hold the pose, press 5 N on z): rows [q (n), w_meas (6), ref (24)]."""
+    w_meas and HIC references (x_des = FK of the path, press 5 N on z): rows [q (n), w_meas (6), ref (24)]."""
     scored = [(min(ref.hic_tau(**kw)["pivot_min"], 1.0) * ref.hic_tau(**kw)["cos_theta"], kw) for kw in hic[:64]]
     q_c = max(scored, key=lambda t: t[0])[1]["q"]
     n, t = len(q_c), np.arange(K_rt) * 1e-3
     phase = rng.uniform(0, 2 * np.pi, n)
     q = q_c + 0.1 * np.sin(2 * np.pi * 0.5 * t[:, None] + phase)
     w_meas = 2.0 * np.sin(2 * np.pi * 1.0 * t[:, None] + rng.uniform(0, 2 * np.pi, 6))
-    x_des = ctrl.law.forward_kinematics(q=q_c)["x"]
-    refs = np.r_[x_des, np.zeros(12), [0.0, 0.0, -5.0], [0.0, 0.0, 1.0]]
-    rows = np.hstack([q, w_meas, np.tile(refs, (K_rt, 1))])
+    x_des = np.array([ctrl.law.forward_kinematics(q=qk)["x"] for qk in q])  # the reference follows the path
+    refs = np.hstack([x_des, np.zeros((K_rt, 12)), np.tile([0.0, 0.0, -5.0, 0.0, 0.0, 1.0], (K_rt, 1))])
+    rows = np.hstack([q, w_meas, refs])
     return rows, dict(samples=K_rt, rate_hz=1000, amplitude_rad=0.1, frequency_hz=0.5, q_center=list(map(float, q_c)))
 
 
-def write_states(path: Path, cfg, n: int, hic, app, rt_rows, gravity_in_law: bool) -> None:
-    hdr = np.r_[42.0, n, len(hic), sum(np.size(hic[0][k]) for k in HIC_KEYS), sum(np.size(app[0][k]) for k in APP_KEYS),
-                len(rt_rows), float(gravity_in_law), cfg.frames.b_p_ws, b_R_ws(cfg).ravel(),
-                [np.size(hic[0][k]) for k in HIC_KEYS]]
-    body = [np.concatenate([np.ravel(kw[k]) for k in HIC_KEYS]) for kw in hic]
+def write_states(path: Path, robot: Robot, hic_keys, null_task: str, hic, app, rt_rows, gravity_in_law: bool) -> None:
+    """The harness's input file (bench/harness.c: header, hic_tau sets, approach_tau sets, runtime path)."""
+    n_null = len(hic_keys) - 16  # 13 fixed inputs, the null task's, pivot_bound, mu_fallback, cos_min
+    hdr = np.r_[42.0, robot.n, len(hic), sum(np.size(hic[0][k]) for k in hic_keys), sum(np.size(app[0][k]) for k in APP_KEYS),
+                len(rt_rows), float(gravity_in_law), robot.ws.b_p_ws, robot.ws.b_R_ws.ravel(), len(hic_keys),
+                NULL_TASK_ID[null_task], n_null, [np.size(hic[0][k]) for k in hic_keys]]
+    body = [np.concatenate([np.ravel(kw[k]) for k in hic_keys]) for kw in hic]
     body += [np.concatenate([np.ravel(kw[k]) for k in APP_KEYS]) for kw in app]
     np.concatenate([hdr, *body, rt_rows.ravel()]).astype(np.float64).tofile(path)
 
@@ -253,11 +272,13 @@ def generate_times(config: Path, robot: str, skip_cold: bool, gen: Path, out_dir
 
 
 def _generate_times(config: Path, robot: str, skip_cold: bool, gen: Path, out_dir: Path) -> dict:
+    """warm: `hicgen generate` with the content-addressed primitives present (best of two); cold: the
+    exporter compiled by build.mk's rule into a temp dir, then `hicgen generate` with an empty build
+    directory (HICGEN_BUILD_DIR: the primitives exported again by that exporter)."""
     out = {}
-    prims = ROOT / "build" / robot / "primitives"
     with tempfile.TemporaryDirectory(prefix="hicgen-bench-") as tmp:
-        warm = [timed([PY, "-m", "hicgen.cli", "generate", "--config", str(config), "--primitives", str(prims),
-                       "--out", f"{tmp}/warm{i}"], capture_output=True) for i in range(2)]
+        warm = [timed([PY, "-m", "hicgen.cli", "generate", "--config", str(config), "--out", f"{tmp}/warm{i}"],
+                      capture_output=True) for i in range(2)]
         out["warm_s"] = min(warm)
         out["warm_runs_s"] = warm
         out["warm_output_equals_committed"] = _same_tree(Path(f"{tmp}/warm0"), gen)
@@ -267,16 +288,18 @@ def _generate_times(config: Path, robot: str, skip_cold: bool, gen: Path, out_di
             if prev:
                 out["cold"]["previous_run"] = prev
             return out
-        log("cold make generate: compiling the exporter into a temp dir with build.mk (~1-2 min, ~1.3 GB RAM per unit)")
+        while subprocess.run(["pgrep", "-x", "cc1plus"], capture_output=True).returncode == 0:
+            log("a C++ compile is running on this machine; waiting before the exporter compile")
+            time.sleep(10)
+        log("cold make generate: compiling the exporter into a temp dir with build.mk (~35 s, ~1.9 GB RAM)")
         exe = f"{tmp}/hicgen-export"
         t_cc = timed(["make", "--no-print-directory", "-f", "hicgen/exporter/build.mk", f"PY={PY}", f"EXPORTER={exe}",
-                      f"EXPORTER_OBJDIR={tmp}/obj", exe], capture_output=True)
-        t_exp = timed([PY, "-m", "hicgen.cli", "export", "--config", str(config), "--out", f"{tmp}/prims",
-                       "--exporter", exe], capture_output=True)
-        t_gen = timed([PY, "-m", "hicgen.cli", "generate", "--config", str(config), "--primitives", f"{tmp}/prims",
-                       "--out", f"{tmp}/cold"], capture_output=True)
-        out["cold"] = dict(ran=True, total_s=t_cc + t_exp + t_gen, exporter_compile_s=t_cc, export_s=t_exp,
-                           generate_s=t_gen, output_equals_committed=_same_tree(Path(f"{tmp}/cold"), gen))
+                      exe], capture_output=True)
+        env = dict(os.environ, HICGEN_BUILD_DIR=f"{tmp}/build")
+        t_gen = timed([PY, "-m", "hicgen.cli", "generate", "--config", str(config), "--exporter", exe,
+                       "--out", f"{tmp}/cold"], capture_output=True, env=env)
+        out["cold"] = dict(ran=True, total_s=t_cc + t_gen, exporter_compile_s=t_cc, export_and_generate_s=t_gen,
+                           output_equals_committed=_same_tree(Path(f"{tmp}/cold"), gen))
     return out
 
 
@@ -331,51 +354,58 @@ def write_law_inputs(path: Path, states: list[dict], keys) -> None:
     np.concatenate([np.concatenate([np.ravel(kw[k]).astype(float) for k in keys]) for kw in states]).tofile(path)
 
 
-def adversarial_classes(ref: ReferenceLaw, model, cfg, hic: list[dict], rng, K: int = 32) -> dict[str, list[dict]]:
-    """Input classes for the law's worst case (the law alone: the runtime's flush/FTZ is not in it)."""
+def adversarial_classes(ref: ReferenceLaw, robot: Robot, hic: list[dict], rng, K: int = 32) -> dict[str, list[dict]]:
+    """Input classes for the law's worst case (the law alone: the runtime's FTZ/DAZ is not in it)."""
     base = hic[:K]
 
     def vary(**changes):
         return [dict(kw, **{k: (v(kw) if callable(v) else v) for k, v in changes.items()}) for kw in base]
 
-    n = model.nv
+    n = robot.n
     sign = lambda kw: np.sign(rng.normal(size=n))  # noqa: E731
+    keep = ("cos_min", "pivot_bound", "mu_fallback")
     out = {"nominal (bench states)": base,
            "resting arm: qd = 1e-160 (velocity products underflow to denormals)": vary(qd=lambda kw: 1e-160 * sign(kw)),
            "denormal qd = 1e-310": vary(qd=lambda kw: 1e-310 * sign(kw)),
            "denormal q = 1e-310 (arm stretched)": vary(q=lambda kw: 1e-310 * sign(kw), qd=np.zeros(n)),
-           "all inputs zero but cos_min": [{k: (np.zeros_like(np.asarray(v, float)) if k != "cos_min" else v)
-                                            for k, v in kw.items()} for kw in base],
+           "all inputs zero but cos_min, pivot_bound, mu_fallback": [
+               {k: (np.zeros_like(np.asarray(v, float)) if k not in keep else v) for k, v in kw.items()} for kw in base],
            "huge q = +-1e300 (libm sin/cos slow path)": vary(q=lambda kw: 1e300 * sign(kw)),
            "huge references = 1e300": vary(x_des=lambda kw: np.full(6, 1e300), F_des=np.full(3, 1e300),
                                           xd_des=np.full(6, 1e300)),
            "denormal w_S and gains = 1e-310": vary(w_S=np.full(6, 1e-310), K=np.full(6, 1e-310), D=np.full(6, 1e-310))}
-    # singular: the tool horizontal (cos theta ~ 0, under cos_min) and a near-singular Lambda_S
-    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
-    tilted, low_pivot = [], []
-    for _ in range(20000):
-        if len(tilted) >= K and len(low_pivot) >= K:
-            break
-        kw = dict(base[len(tilted) % K], q=rng.uniform(lo, hi))
-        r = ref.hic_tau(**kw)
-        if r["cos_theta"] < 0.2 * float(cfg.controller["cos_min"][0]) and len(tilted) < K:
-            tilted.append(kw)
-        if r["pivot_min"] < float(cfg.controller["pivot_min"][0]) and len(low_pivot) < K:
-            low_pivot.append(kw)
+    tilted, low_pivot = singular_states(ref, robot, base, rng, K)
     if tilted:
         out["Euler singular: cos theta < cos_min / 5"] = tilted
     if low_pivot:
-        out["near-singular Lambda_S: LDL pivot < pivot_min (runtime: damped law)"] = low_pivot
+        out["near-singular Lambda_S: LDL pivot < pivot_bound (the damped law)"] = low_pivot
     return out
 
 
-def adversarial_times(time_fn: Path, libs: dict[str, Path], prefix: str, classes: dict, batches: int, calls: int) -> dict:
+def singular_states(ref: ReferenceLaw, robot: Robot, base: list[dict], rng, K: int) -> tuple[list[dict], list[dict]]:
+    """Law states with the tool horizontal (cos theta of E under cos_min / 5) and with the smallest LDL pivot of
+    J_S B^-1 J_S^T under pivot_bound (a near-singular arm), q drawn uniformly in the joint limits."""
+    tilted, low_pivot = [], []
+    for _ in range(40000):
+        if len(tilted) >= K and len(low_pivot) >= K:
+            break
+        kw = dict(base[len(tilted) % len(base)], q=rng.uniform(robot.q_lower, robot.q_upper))
+        r = ref.hic_tau(**kw)
+        if r["cos_theta"] < 0.2 * kw["cos_min"] and len(tilted) < K:
+            tilted.append(kw)
+        if r["pivot_min"] < kw["pivot_bound"] and len(low_pivot) < K:
+            low_pivot.append(kw)
+    return tilted, low_pivot
+
+
+def adversarial_times(time_fn: Path, libs: dict[str, Path], prefix: str, classes: dict, keys, batches: int,
+                      calls: int) -> dict:
     """Median ns per call of the law on each class, per library, interleaved; ratio worst / nominal."""
     groups, names = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for c, (label, states) in enumerate(classes.items()):
             f = Path(tmp) / f"class{c}.f64"
-            write_law_inputs(f, states, HIC_KEYS)
+            write_law_inputs(f, states, keys)
             for lib_label, so in libs.items():
                 g = f"{lib_label}/{c}"
                 names[g] = (lib_label, label)
@@ -395,19 +425,20 @@ def adversarial_times(time_fn: Path, libs: dict[str, Path], prefix: str, classes
     return out
 
 
-def multirate_bench(cfg, prims: Path, time_fn: Path, path_states: list[dict], batches: int, calls: int) -> dict:
+def multirate_bench(robot: Robot, prims: Path, time_fn: Path, path_states: list[dict], keys, batches: int,
+                    calls: int) -> dict:
     """The multi-rate split (bench/multirate.py): SX sizes, ns per call at -O2, deviation along the 1 kHz path."""
     import multirate
 
-    exact, slow, fast = multirate.functions(cfg, prims)
-    so = multirate.build(exact, slow, fast, BUILD / "multirate")
-    dev = multirate.deviation(exact, slow, fast, path_states, HIC_KEYS)
+    exact, slow, fast = multirate.functions(robot, prims)
+    so = multirate.build(exact, slow, fast, BUILD / robot.cfg.name / "multirate")
+    dev = multirate.deviation(exact, slow, fast, path_states, keys)
     with tempfile.TemporaryDirectory() as tmp:
         law, sl, fa = Path(tmp) / "law.f64", Path(tmp) / "slow.f64", Path(tmp) / "fast.f64"
-        write_law_inputs(law, path_states, HIC_KEYS)
-        write_law_inputs(sl, path_states, ["q", "mu"])
-        facs = [dict(kw, factors=np.array(slow(kw["q"], kw["mu"])).ravel()) for kw in path_states]
-        write_law_inputs(fa, facs, HIC_KEYS + ["factors"])
+        write_law_inputs(law, path_states, keys)
+        write_law_inputs(sl, path_states, multirate.SLOW_INPUTS)
+        facs = [dict(kw, factors=np.array(slow(*[kw[k] for k in multirate.SLOW_INPUTS])).ravel()) for kw in path_states]
+        write_law_inputs(fa, facs, list(keys) + ["factors"])
         js = Path(tmp) / "t.json"
         K = str(len(path_states))
         subprocess.run([str(time_fn), str(js), str(batches), str(calls), "exact", str(so), "exact_hic_tau", str(law), K,
@@ -422,9 +453,24 @@ def multirate_bench(cfg, prims: Path, time_fn: Path, path_states: list[dict], ba
 
 
 def path_law_states(rt_rows: np.ndarray, kw0: dict, n: int, dt: float = 1e-3, count: int = 400) -> list[dict]:
-    """hic_tau inputs along the runtime path (q, qd = backward difference, the rest from one bench state, mu = 0)."""
+    """hic_tau inputs along the runtime path (q, qd = backward difference, the rest from one bench state)."""
     q = rt_rows[:count + 1, :n]
-    return [dict(kw0, q=q[t + 1], qd=(q[t + 1] - q[t]) / dt, mu=0.0) for t in range(count)]
+    return [dict(kw0, q=q[t + 1], qd=(q[t + 1] - q[t]) / dt) for t in range(count)]
+
+
+def noftz_copy(gen: Path, dest: Path) -> Path:
+    """A bench-only copy of the generated folder whose runtime does not set FTZ/DAZ (FPU_ENTER keeps MXCSR):
+    what the runtime's flush buys, measured. Never loaded as a controller (its sources differ from the manifest)."""
+    if dest.exists():
+        shutil.rmtree(dest)
+    shutil.copytree(gen, dest)
+    src = dest / f"{json.loads((gen / 'manifest.json').read_text())['prefix']}.c"
+    text = src.read_text()
+    old = "_mm_setcsr(mxcsr_saved_ | 0x8040u)"
+    if old not in text:
+        raise RuntimeError(f"{src}: FPU_ENTER not found (runtime template changed); update bench/run.py noftz_copy")
+    src.write_text(text.replace(old, "(void)mxcsr_saved_"))
+    return dest
 
 
 # ------------------------------------------------------------------ main
@@ -432,66 +478,76 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="hicgen/robots/lwr4plus/robot.toml")
     ap.add_argument("--out", default="out/bench", help="results go to OUT/<robot>/")
-    ap.add_argument("--gen", default=None, help="generated folder (default generated/<robot>, else build/<robot>/generated)")
+    ap.add_argument("--gen", default=None, help="generated folder (default generated/<robot>)")
     ap.add_argument("--skip-cold", action="store_true", help="skip the cold `make generate` (exporter compile)")
     ap.add_argument("--states", type=int, default=256, help="random law states (the harness rotates through them)")
     ap.add_argument("--batches", type=int, default=1000, help="timed rounds (each candidate one batch per round)")
     ap.add_argument("--calls", type=int, default=256, help="calls per batch")
     ap.add_argument("--py-rounds", type=int, default=40)
     ap.add_argument("--sim-seconds", type=float, default=3.0)
+    ap.add_argument("--quick", action="store_true", help="small batches, no levers, no callgrind (to check the bench runs)")
+    ap.add_argument("--no-readme", action="store_true", help="do not rewrite the robot's section of bench/README.md")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.batches, args.calls, args.py_rounds, args.sim_seconds = 30, 64, 4, 0.5
     t_start = time.perf_counter()
     config = (ROOT / args.config).resolve() if not Path(args.config).is_absolute() else Path(args.config)
-    BUILD.mkdir(parents=True, exist_ok=True)
-    cfg = load_robot_config(config)
-    model = load_model(cfg)
-    out = (Path(args.out) if Path(args.out).is_absolute() else ROOT / args.out) / cfg.name
+    robot = Robot.load(config)
+    cfg = robot.cfg
+    name = cfg.name
+    work = BUILD / name
+    work.mkdir(parents=True, exist_ok=True)
+    out = (Path(args.out) if Path(args.out).is_absolute() else ROOT / args.out) / name
     out.mkdir(parents=True, exist_ok=True)
-    prims = ROOT / "build" / cfg.name / "primitives"
-    gen = Path(args.gen) if args.gen else ROOT / "generated" / cfg.name
+    prims, _ = ensure_primitives(robot, EXPORTER, log=log)
+    gen = Path(args.gen) if args.gen else ROOT / "generated" / name
     if not args.gen and not (gen / "manifest.json").is_file():  # a robot that is not shipped: generated here, each run
         from hicgen.codegen.generate import generate
 
-        gen = ROOT / "build" / cfg.name / "generated"
-        log(f"{cfg.name} has no generated/{cfg.name}: generating into {gen.relative_to(ROOT)}")
-        generate(cfg, prims, gen)
+        gen = work / "generated"
+        log(f"{name} has no generated/{name}: generating into {gen.relative_to(ROOT)}")
+        generate(robot, prims, gen)
     manifest = json.loads((gen / "manifest.json").read_text())
-    P = manifest["prefix"]
+    P, null_task = manifest["prefix"], manifest["null_task"]
+    hic_spec = manifest["functions"]["hic_tau"]["inputs"]
+    hic_keys = [i["name"] for i in hic_spec]
+    if [i["name"] for i in manifest["functions"]["approach_tau"]["inputs"]] != APP_KEYS or \
+            hic_keys[:13] != ["q", "qd", "w_S", "x_des", "xd_des", "xdd_des", "F_des", "s", "K", "D", "c", "K_f", "B_f"] \
+            or hic_keys[-3:] != ["pivot_bound", "mu_fallback", "cos_min"] or robot.n != 7:
+        raise SystemExit(f"bench: {gen}: the law's inputs ({hic_keys}) or n = {robot.n} are not what bench/harness.c and "
+                         f"bench/pinocchio_baseline.cpp are written for; update them")
     info = dict(date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"), machine=machine(),
-                robot=cfg.name, n=cfg.n, gravity_in_law=manifest["gravity_in_law"], generated=str(gen.relative_to(ROOT)),
+                robot=name, n=robot.n, gravity_in_law=manifest["gravity_in_law"], null_task=null_task,
+                generated=str(gen.relative_to(ROOT)),
                 flag_sets={label: " ".join((COMPILER.get(label, "gcc"),) + opt) for label, opt in FLAG_SETS})
     log(f"{info['machine']['cpu']}, {info['machine']['cores']} cores, load {info['machine']['loadavg_at_start']}")
 
-    # builds
-    libs = {label: build_library(gen, BUILD / cfg.name / f"gen-{label}", f"hicgen_{P}", opt, cc=COMPILER.get(label, "gcc"))
-            for label, opt in FLAG_SETS}
-    so_o2 = libs["O2"]
+    # builds (content-addressed: build/lib/<key>/, shared with load_controller for the same flags)
+    libs = {label: build_library(gen, f"hicgen_{P}", opt, cc=COMPILER.get(label, "gcc")) for label, opt in FLAG_SETS}
+    libs_noftz = {label: build_library(noftz_copy(gen, work / "noftz"), f"hicgen_{P}", opt)
+                  for label, opt in FLAG_SETS if label in STEP_LABELS}
     pin_so, pin_compile_s = build_pin_baseline()
     harness = build_harness()
     time_fn = build_time_fn()
 
     # states
     rng = np.random.default_rng(2024)
-    ref = ReferenceLaw(cfg, gravity_in_law=manifest["gravity_in_law"])
-    ctrl = load_controller(gen, lib_dir=BUILD / cfg.name / "gen-O2")
-    spec = {i["name"]: i["rows"] * i["cols"] for i in manifest["functions"]["hic_tau"]["inputs"]}
-    if list(spec) != HIC_KEYS or [i["name"] for i in manifest["functions"]["approach_tau"]["inputs"]] != APP_KEYS:
-        raise SystemExit(f"bench: the generated law's inputs changed ({list(spec)}); update bench/run.py and the baselines")
-    hic, app, rejected = random_states(ref, model, cfg, args.states, rng, spec["null_gains"])
+    ref = ReferenceLaw(robot, gravity_in_law=manifest["gravity_in_law"])
+    ctrl = load_controller(gen, opt=FLAG_SETS[0][1])
+    hic, app, rejected = random_states(ref, robot, args.states, rng, null_task)
     rt_rows, path_info = runtime_path(ref, hic, ctrl, 2000, rng)
-    states = BUILD / cfg.name / "states.f64"
-    write_states(states, cfg, cfg.n, hic, app, rt_rows, manifest["gravity_in_law"])
+    states = work / "states.f64"
+    write_states(states, robot, hic_keys, null_task, hic, app, rt_rows, manifest["gravity_in_law"])
 
-    # generated vs the Python reference (a few states, through the compiled library)
+    # generated vs the Python reference (every state, through the compiled library)
     def rel(a, b):
         return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), 1e-300))
 
-    outs = ("tau", "x", "xd", "a_cmd", "ws_F", "pivot_min", "cos_theta", "cos_theta_L5")
     tau_dev, all_dev, conds = [], [], []
     for kw in hic:
         g, r = ctrl.law.hic_tau(**kw), ref.hic_tau(**kw)
         tau_dev.append(rel(g["tau"], r["tau"]))
-        all_dev.append(max(rel(g[k], r[k]) for k in outs))
+        all_dev.append(max(rel(g[k], r[k]) for k in HIC_OUTPUTS))
         conds.append(float(np.linalg.cond(r["Lambda_S"])))
     conds = np.array(conds)
     app_dev = max(rel(ctrl.law.approach_tau(**akw)["tau"], ref.approach_tau(**akw)) for akw in app)
@@ -502,15 +558,16 @@ def main(argv=None) -> int:
 
     # C / C++ candidates, interleaved
     frames = cfg.frames
-    arm = BUILD / cfg.name / "arm.urdf"  # the arm up to S: B and C q̇ of the HIC law (docs/law.md, "The payload is environment")
-    arm.write_text(arm_urdf(cfg))
+    whole, arm = work / "robot.urdf", work / "arm.urdf"  # the imported URDF and the arm up to S (docs/law.md)
+    whole.write_text(robot.urdf_text)
+    arm.write_text(robot.arm_urdf_text)
+    L4, L5 = (cfg.null_space.position_frame, cfg.null_space.attitude_frame) if null_task == "elbow" else ("-", "-")
     genlist = ",".join(f"{label}={so}" for label, so in libs.items())
-    hargs = [str(harness), str(states), str(BUILD / cfg.name / "harness.json"), str(args.batches), str(args.calls), P,
-             genlist, ",".join(STEP_LABELS), str(pin_so), str(cfg.urdf), str(arm), frames.sensor, frames.end_effector,
-             frames.null_space_position, frames.null_space_attitude]
+    hargs = [str(harness), str(states), str(work / "harness.json"), str(args.batches), str(args.calls), P,
+             genlist, ",".join(STEP_LABELS), str(pin_so), str(whole), str(arm), frames.sensor, frames.end_effector, L4, L5]
     log(f"timing C/C++ candidates: {args.batches} interleaved rounds x {args.calls} calls, {args.states} states")
     subprocess.run(hargs, check=True)
-    hj = json.loads((BUILD / cfg.name / "harness.json").read_text())
+    hj = json.loads((work / "harness.json").read_text())
     raw = hj["candidates"]
     per = {(c["group"], c["name"]): np.array(c["ns_per_call"]) for c in raw}
     cpp_dev = {f"{c['group']}/{c['name']}": dev_summary(c.pop("tau_rel_dev_per_state"), conds)
@@ -525,29 +582,41 @@ def main(argv=None) -> int:
         return float(np.median(per[(group, a)] / per[(group, b)]))
 
     # instruction counts (callgrind), SX profile (both primitive sources)
-    log("callgrind: instructions per call")
     ir = {}
-    for c in [f"gen_{label}" for label in CALLGRIND_GEN] + list(PIN_HIC):
-        label = c[4:] if c.startswith("gen_") else "O2"
-        try:
-            ir[c] = callgrind_ir(hargs, c, f"{label}={libs[label]}")
-        except subprocess.CalledProcessError as exc:
-            ir[c] = None
-            log(f"callgrind {c} failed: {exc}")
+    if not args.quick:
+        log("callgrind: instructions per call")
+        for c in [f"gen_{label}" for label in CALLGRIND_GEN] + list(PIN_HIC):
+            label = c[4:] if c.startswith("gen_") else "O2"
+            try:
+                ir[c] = callgrind_ir(hargs, c, f"{label}={libs[label]}")
+            except subprocess.CalledProcessError as exc:
+                ir[c] = None
+                log(f"callgrind {c} failed: {exc}")
     import sx_profile
 
-    prof = {src: sx_profile.hic_blocks(cfg, prims, source=src) for src in ("chain", "pinocchio")}
+    prof = {src: sx_profile.hic_blocks(robot, prims, source=src) for src in ("chain", "pinocchio")}
 
-    # the law over adversarial inputs; the multi-rate option
+    # the law and the runtime over adversarial inputs; the multi-rate option; the levers
     log("the law's time over adversarial inputs")
     adv = adversarial_times(time_fn, {label: libs[label] for label in STEP_LABELS}, P,
-                            adversarial_classes(ref, model, cfg, hic, rng), batches=200, calls=32)
-    log("multi-rate option (B and the Lambda_S factorization every k steps)")
-    mr = multirate_bench(cfg, prims, time_fn, path_law_states(rt_rows, hic[0], cfg.n), batches=200, calls=64)
-    log("issue 11's levers one at a time (SX ops, callgrind, ns, deviation)")
-    import levers
+                            adversarial_classes(ref, robot, hic, rng), hic_keys, batches=200 if not args.quick else 20,
+                            calls=32)
+    log("the runtime's step_hic over adversarial input sequences (bench/step_worst.c)")
+    import step_worst
 
-    lev = levers.measure(cfg, prims, ref, hic[:64], HIC_KEYS, time_fn, BUILD / cfg.name / "levers")
+    tilted, low_pivot = singular_states(ref, robot, hic[:32], np.random.default_rng(7), 8)
+    worst = step_worst.measure(ctrl, robot, rt_rows, {label: libs[label] for label in STEP_LABELS},
+                               {f"{label}_noftz": so for label, so in libs_noftz.items()}, tilted, low_pivot,
+                               work / "step_worst", quick=args.quick)
+    log("multi-rate option (B and the Lambda_S factorization every k steps)")
+    mr = multirate_bench(robot, prims, time_fn, path_law_states(rt_rows, hic[0], robot.n), hic_keys,
+                         batches=200 if not args.quick else 20, calls=64)
+    lev = None
+    if not args.quick:
+        log("issue 11's levers one at a time (SX ops, callgrind, ns, deviation)")
+        import levers
+
+        lev = levers.measure(robot, prims, ref, hic[:64], hic_keys, time_fn, work / "levers")
 
     # Python side, interleaved
     log("timing Python-side candidates")
@@ -556,17 +625,20 @@ def main(argv=None) -> int:
     f_hic = ca.Function.load(str(gen / "law" / "hic_tau.casadi"))
     f_app = ca.Function.load(str(gen / "law" / "approach_tau.casadi"))
     kw0, akw0 = hic[0], app[0]
-    hic_args = [np.asarray(kw0[k], float).reshape(-1) for k in HIC_KEYS]
+    hic_args = [np.asarray(kw0[k], float).reshape(-1) for k in hic_keys]
     app_args = [np.asarray(akw0[k], float).reshape(-1) for k in APP_KEYS]
     rt = ctrl.runtime()
+    n = robot.n
     row = rt_rows[0]
-    n = cfg.n
     rt_q, rt_w, rt_ref = row[:n], row[n:n + 6], row[n + 6:]
+    fast = ctrl.runtime().fast()
+    fast.q[:], fast.w[:], fast.ref[:] = rt_q, rt_w, rt_ref
     pyc = python_bench({
         "reference_hic": lambda: ref.hic_tau(**kw0),
         "casadi_vm_hic": lambda: f_hic.call(hic_args),
         "ctypes_law_hic": lambda: ctrl.law.hic_tau(**kw0),
         "ctypes_step_hic": lambda: rt.step_hic(rt_q, rt_w, rt_ref[:6], rt_ref[6:12], rt_ref[12:18], rt_ref[18:21], rt_ref[21:24]),
+        "fast_step_hic": fast.hic,
         "reference_approach": lambda: ref.approach_tau(**akw0),
         "casadi_vm_approach": lambda: f_app.call(app_args),
         "ctypes_law_approach": lambda: ctrl.law.approach_tau(**akw0),
@@ -574,17 +646,17 @@ def main(argv=None) -> int:
     casadi_dev = rel(np.array(f_hic.call(hic_args)[0]).ravel(), ctrl.law.hic_tau(**kw0)["tau"])
 
     # closed loop
-    try:
-        import closed_loop
+    import closed_loop
 
-        log(f"closed loop: MuJoCo twin, {args.sim_seconds} s at 1 kHz")
-        loop = closed_loop.run(cfg, ctrl, args.sim_seconds)
+    try:
+        log(f"closed loop: MuJoCo twin (hicgen.sim.plant.TwinPlant), {args.sim_seconds} s at 1 kHz")
+        loop = closed_loop.run(robot, ctrl, args.sim_seconds)
     except Exception as exc:  # the twin of another robot may not build: report, don't die
         loop = dict(measured=False, reason=f"{type(exc).__name__}: {exc}")
     try:
         log(f"closed loop in plain C (bench/plain_loop.c): {max(10.0, args.sim_seconds)} s at 1 kHz")
-        plain = closed_loop.plain_c(cfg, ctrl, gen, BUILD / cfg.name / "gen-O2", BUILD / cfg.name / "plain_loop",
-                                    max(10.0, args.sim_seconds))
+        plain = closed_loop.plain_c(robot, ctrl, gen, libs["O2"].parent, work / "plain_loop",
+                                    max(10.0, args.sim_seconds) if not args.quick else 1.0)
     except Exception as exc:
         plain = dict(measured=False, reason=f"{type(exc).__name__}: {exc}")
 
@@ -592,7 +664,7 @@ def main(argv=None) -> int:
     log("gcc compile times of the generated sources")
     cc = gcc_compile_times(gen)
     log("make generate wall times")
-    gt = generate_times(config, cfg.name, args.skip_cold, gen, out)
+    gt = generate_times(config, name, args.skip_cold or args.quick, gen, out)
 
     # ---------------------------------------------------------------- results
     H, A = "hic_law", "approach_law"
@@ -630,6 +702,7 @@ def main(argv=None) -> int:
         python=pyc,
         python_call_overhead_ns=dict(law_hic=pyc["ctypes_law_hic"]["median_ns"] - med(H, "gen_O2"),
                                      step_hic=pyc["ctypes_step_hic"]["median_ns"] - med("hic_step", "gen_O2_step"),
+                                     fast_step_hic=pyc["fast_step_hic"]["median_ns"] - med("hic_step", "gen_O2_step"),
                                      law_approach=pyc["ctypes_law_approach"]["median_ns"] - med(A, "gen_O2")),
         sx_instructions={k: dict(n_instructions=v["n_instructions"], before_cse=v["n_instructions_before_cse"])
                          for k, v in manifest["functions"].items()},
@@ -637,6 +710,7 @@ def main(argv=None) -> int:
         sx_profile=prof["chain"],
         sx_profile_pinocchio_primitives=prof["pinocchio"],
         adversarial=adv,
+        runtime_worst_case=worst,
         multirate=mr,
         levers=lev,
         gcc_compile_s=cc,
@@ -647,11 +721,14 @@ def main(argv=None) -> int:
         targets=dict(generated_ns_le_600=med(H, "gen_O2") <= 600.0, speedup_ge_5=med(H, best) / med(H, "gen_O2") >= 5.0,
                      callgrind_le_4600=(ir.get("gen_O2") or 1e99) <= 4600,
                      worst_case_le_1_5x={label: adv[label]["_worst"]["ratio_to_nominal"] <= 1.5 for label in adv},
+                     runtime_worst_case_le_1_5x={label: w["_worst"]["ratio_to_nominal"] <= 1.5
+                                                 for label, w in worst["by_build"].items()},
                      rel_dev_le_1e_10_cond_le_1e6=ref_dev["max_cond_le_1e6"] is not None
                      and ref_dev["max_cond_le_1e6"] <= 1e-10,
                      rel_dev_le_1e_12=ref_dev["max"] <= 1e-12,
                      rel_dev_le_1e_12_well_conditioned=ref_dev["max_well_conditioned"] is not None
                      and ref_dev["max_well_conditioned"] <= 1e-12),
+        quick=args.quick,
         bench_wall_s=time.perf_counter() - t_start,
     )
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
@@ -659,9 +736,11 @@ def main(argv=None) -> int:
 
     table = report.table(result)
     (out / "table.md").write_text(table)
-    report.update_readme(BENCH / "README.md", table, cfg.name)
+    if not (args.quick or args.no_readme):
+        report.update_readme(BENCH / "README.md", table, name)
     print(table)
-    log(f"wrote {out / 'bench.json'}, {out / 'table.md'} and the {cfg.name} results section of bench/README.md")
+    log(f"wrote {out / 'bench.json'}, {out / 'table.md'}" + ("" if args.quick or args.no_readme else
+                                                              f" and the {name} results section of bench/README.md"))
     return 0
 
 

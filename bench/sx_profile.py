@@ -13,8 +13,9 @@ from collections import Counter
 
 import casadi as ca
 
-from hicgen.symbolic import hic_law, null_space, operational_space
-from hicgen.symbolic.derivation import HIC_INPUTS, Derivation, _symbols
+from hicgen.symbolic import hic_law, operational_space
+from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
+from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
 from hicgen.symbolic.primitives import Primitives
 
 _OPS = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_") and isinstance(getattr(ca, k), int)}
@@ -27,25 +28,32 @@ def op_mix(f: ca.Function) -> Counter:
     return Counter({k: v for k, v in c.items() if k not in _NOT_OPS})
 
 
-def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
+def _lower(L, m):
+    return ca.vertcat(*[L[r][c] for r in range(m) for c in range(r)])
+
+
+def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     """source: the primitives the law is built from, "chain" (the default when exported) or "pinocchio"."""
-    d = Derivation(cfg, primitives_dir, cse=True)
+    d = Derivation(robot, primitives_dir, cse=True)
     if source is not None:
-        d.prims = Primitives(cfg, primitives_dir, source=source)
-    p, fr = d.prims, cfg.frames
-    i = _symbols(HIC_INPUTS, d.n)
+        d.prims = Primitives(primitives_dir, source=source)
+    p, fr, n = d.prims, robot.cfg.frames, d.n
+    elbow = d.null_task == "elbow"
+    i = _symbols(hic_inputs(d.null_task), n)
     q, qd = i["q"], i["qd"]
     ins = list(i.values())
+    L4, L5 = robot.cfg.null_space.frames() if elbow else (None, None)
 
     blocks: list[tuple[str, list]] = []
     b_p_E, b_R_E = p.pose(fr.end_effector, q)
     b_p_S, _ = p.pose(fr.sensor, q)
-    b_p_L4, _ = p.pose(fr.null_space_position, q)
-    _, b_R_L5 = p.pose(fr.null_space_attitude, q)
-    blocks.append(("frame poses E, S, L4, L5 (forward kinematics)", [b_p_E, b_R_E, b_p_S, b_p_L4, b_R_L5]))
+    poses = [b_p_E, b_R_E, b_p_S]
+    if elbow:
+        poses += [p.pose(L4, q)[0], p.pose(L5, q)[1]]
+    blocks.append(("frame poses E, S" + (", L4, L5" if elbow else "") + " (forward kinematics)", poses))
     J_S = p.J(fr.sensor, q)
-    blocks.append(("Jacobians J_S, J_L4 (v rows), J_L5 (w rows)",
-                   [J_S, p.J(fr.null_space_position, q)[0:3, :], p.J(fr.null_space_attitude, q)[3:6, :]]))
+    blocks.append(("Jacobians J_S" + (", J_L4 (v rows), J_L5 (w rows)" if elbow else ""),
+                   [J_S] + ([p.J(L4, q)[0:3, :], p.J(L5, q)[3:6, :]] if elbow else [])))
     blocks.append(("drift Jdot_E qd (classical acceleration)", [p.Jdot_qdot(fr.end_effector, q, qd)]))
     h = d._h(q, qd, arm=True)  # the HIC law inverts the arm up to S (docs/law.md)
     blocks.append(("C(q, qd) qd of the arm (RNEA)" + (" + G" if d.gravity_in_law else ""), [h]))
@@ -57,20 +65,23 @@ def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
     a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
                       i["c"], i["K_f"], i["B_f"])
     blocks.append(("outer loop a_cmd (HIC)", [a, ws_F]))
-    gamma_0, cos_L5 = null_space.gamma_0(p, fr, q, qd, b_p_E, i["null_gains"], i["cos_min"])
-    blocks.append(("null space gamma_0", [gamma_0, cos_L5]))
+    gamma_0, cos_null = d._gamma_0(i, q, qd, B, b_p_E)
+    blocks.append((f"null space gamma_0 ({d.null_task})", [gamma_0, cos_null]))
     L_B, d_B = hic_law.joint_space_factor(B)
-    blocks.append(("LDL^T of B (7x7)", [ca.vertcat(*[L_B[r][c] for r in range(d.n) for c in range(r)]), ca.vertcat(*d_B)]))
-    from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
-
+    blocks.append((f"LDL^T of B ({n}x{n})", [_lower(L_B, n), ca.vertcat(*d_B)]))
     Y = ldl_forward(L_B, hic_law.tip_first(J_S.T))
     blocks.append(("Y = L_B^-1 J_S^T (forward substitution, 6 columns)", [Y]))  # P J_S^T: tip joint first
     W = scale_rows(Y, d_B)
-    Lsi = symmetric_product(Y, W) + i["mu"] * ca.SX.eye(6)
-    blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y + mu I (upper triangle)", [ca.vertcat(*[Lsi[r, c] for r in range(6) for c in range(r + 1)])]))
-    L, dd = ldl(Lsi)
-    blocks.append(("LDL^T of Lambda_S^-1 (6x6) + pivot_min", [ca.vertcat(*[L[r][c] for r in range(6) for c in range(r)]),
-                                                             min_of(dd)]))
+    G = symmetric_product(Y, W)
+    blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle)", [ca.vertcat(*[G[r, c] for r in range(6)
+                                                                                   for c in range(r + 1)])]))
+    L0, d0 = ldl(G)
+    pivot_min = min_of(d0)
+    blocks.append(("LDL^T of the exact Lambda_S^-1 (6x6) + pivot_min", [_lower(L0, 6), pivot_min]))
+    mu = ca.if_else(pivot_min >= i["pivot_bound"], 0.0, i["mu_fallback"])
+    L, dd = ldl(G + mu * ca.SX.eye(6))
+    blocks.append(("damping choice + LDL^T of Lambda_S^-1 + mu I (the fallback, always evaluated)", [_lower(L, 6),
+                                                                                                    ca.vertcat(*dd)]))
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0))
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
@@ -81,15 +92,15 @@ def hic_blocks(cfg, primitives_dir, source: str | None = None) -> dict:
         outs += exprs
         f = ca.Function("f", ins, outs, {"cse": True})
         mix = op_mix(f)
-        n = sum(mix.values())
+        total = sum(mix.values())
         delta = mix - prev_mix
-        rows.append(dict(block=name, sx_ops=n - prev, transcendental=sum(delta[k] for k in ("sin", "cos", "atan2", "sqrt")),
+        rows.append(dict(block=name, sx_ops=total - prev, transcendental=sum(delta[k] for k in ("sin", "cos", "atan2", "sqrt")),
                          divisions=delta["div"]))
-        prev, prev_mix = n, mix
-    full = op_mix(d.hic_tau())
+        prev, prev_mix = total, mix
+    f_law = d.hic_tau()
+    full = op_mix(f_law)
     rows.append(dict(block="(correction: intermediates exposed for this profile only)", sx_ops=sum(full.values()) - prev,
                      transcendental=0, divisions=0))
     return dict(source=p.source, blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
-                n_instructions=d.hic_tau().n_instructions(),
-                generated_hic_tau_op_mix=dict(full.most_common()),
+                n_instructions=f_law.n_instructions(), generated_hic_tau_op_mix=dict(full.most_common()),
                 note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded")
