@@ -69,6 +69,29 @@ class PlantParams:
 TRACKED_FRAMES = {"null_space_position": "null_space.position_frame"}
 
 
+def truth_columns(n: int, bodies: Sequence[str]) -> dict[str, tuple[int, ...]]:
+    """A Truth as flat log columns, name -> per-tick shape in row order (hicgen.tasks.runlog): t, the
+    contact forces F_*, q_true, b_p_E, b_R_E (row-major), the ws force vectors, object_ws, b_p_<tracked link>.
+    (Truth's qd, tau_applied and w_true are not logged: no gate or plot reads them.)"""
+    cols = {"t": (), "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
+            "q_true": (n,), "b_p_E": (3,), "b_R_E": (3, 3), "F_hand_object_ws": (3,), "F_hand_table_ws": (3,),
+            "object_ws": (4,)}
+    cols.update({f"b_p_{b}": (3,) for b in bodies})
+    return cols
+
+
+_NAN3 = np.full(3, np.nan)
+
+
+def flatten_truth(truth: Truth, bodies: Sequence[str], out: np.ndarray) -> None:
+    """Write a Truth into out (truth_columns order), for any Plant's Truth."""
+    c = truth.contact
+    out[0:5] = (truth.t, c.hand_object, c.hand_table, c.object_table, c.links_table)
+    parts = [truth.q, truth.b_p_E, np.asarray(truth.b_R_E).ravel(), c.hand_object_ws, getattr(c, "hand_table_ws", _NAN3),
+             truth.object_ws, *(truth.b_p_bodies[b] for b in bodies)]
+    np.concatenate(parts, out=out[5:])
+
+
 def config_field(cfg: RobotConfig, field: str):
     """The value of a dotted config field ("frames.end_effector", "null_space.position_frame")."""
     obj = cfg
@@ -95,7 +118,8 @@ def resolve_body(model: mujoco.MjModel, cfg: RobotConfig, field: str) -> int:
 
 
 class TwinPlant:
-    """The MuJoCo twin as a Plant; every id it reads is resolved once here."""
+    """The MuJoCo twin as a Plant; every id it reads is resolved once here, every MjData array it reads is
+    bound once per reset (a view: mj_step updates it in place)."""
 
     def __init__(self, cfg: RobotConfig, params: PlantParams = PlantParams(),
                  tracked: dict[str, str] = TRACKED_FRAMES):
@@ -120,6 +144,12 @@ class TwinPlant:
         self.tau_lo, self.tau_hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
         self._ft = slice(self.f_adr.start, self.t_adr.stop) if self.t_adr.start == self.f_adr.stop else None
         self._ws_R_b, self._b_p_ws = self.ws_R_b.tolist(), self.b_p_ws.tolist()
+        n = len(self.qadr)  # the robot's joints are the model's first qpos/dof entries: slices, not gathers
+        self._qs = slice(int(self.qadr[0]), int(self.qadr[0]) + n) if np.array_equal(
+            self.qadr, np.arange(self.qadr[0], self.qadr[0] + n)) else self.qadr
+        self._vs = slice(int(self.dofadr[0]), int(self.dofadr[0]) + n) if np.array_equal(
+            self.dofadr, np.arange(self.dofadr[0], self.dofadr[0] + n)) else self.dofadr
+        self._truth_at = self._truth_offsets(n)
         self.perturbations = tuple(params.perturbations)
         self.reset(np.zeros(len(self.qadr)))
 
@@ -129,10 +159,14 @@ class TwinPlant:
         the robot at rest at q0, the sensor and the noise seed restarted."""
         self.model = copy.copy(self._model0)
         self.data = mujoco.MjData(self.model)
+        d = self.data
+        self._qpos, self._qvel, self._ctrl, self._sens = d.qpos, d.qvel, d.ctrl, d.sensordata
+        self._xpos, self._xmat = d.xpos, d.xmat
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
         self.k = 0
         self.t = 0.0
+        self._table_normal: float | None = None  # of the current state, when a truth was taken
         self.rng = np.random.default_rng(self.p.seed)
         self.sensor = FTSensor(self.p.sensor, self.rng, self.control_dt)
         self.tau = np.zeros(len(self.qadr))
@@ -143,7 +177,7 @@ class TwinPlant:
 
     def read(self) -> Measurement:
         self.w_true = self._w_true()
-        m = Measurement(self.t, self.data.qpos[self.qadr], self.sensor.read(self.w_true))
+        m = Measurement(self.t, self._qpos[self._qs].copy(), self.sensor.read(self.w_true))
         for pert in self.perturbations:
             m = pert.on_measure(self, m)
         return m
@@ -152,25 +186,61 @@ class TwinPlant:
         for pert in self.perturbations:
             tau = pert.on_apply(self, tau)
         self.tau = np.minimum(np.maximum(tau, self.tau_lo), self.tau_hi)
-        self.data.ctrl[:] = self.tau
+        self._ctrl[:] = self.tau
 
     def step(self) -> None:
+        # the first physics step reuses the table's normal force of the truth taken at this state, if any
+        normal, self._table_normal = self._table_normal, None
         for _ in range(self.decimation):
-            twin.physics_step(self.model, self.data)
+            twin.physics_step(self.model, self.data, normal)
+            normal = None
         self.k += 1
         self.t = self.k * self.control_dt
 
     def truth(self) -> Truth:
         d = self.data
-        P = d.xpos[self._gather]  # one copy: E, the object, the tracked links
-        R_E = d.xmat[self.e_body].reshape(3, 3).copy()
-        return Truth(self.t, d.qpos[self.qadr], d.qvel[self.dofadr], self.tau, P[0], R_E,
-                     {f: P[2 + i] for i, f in enumerate(self.bodies)}, twin.contact_forces(self.model, d),
-                     self._object_ws(P[1], d.xmat[self.obj]), self.w_true)
+        P = self._xpos[self._gather]  # one copy: E, the object, the tracked links
+        R_E = self._xmat[self.e_body].reshape(3, 3).copy()
+        c = twin.contact_forces(self.model, d)
+        self._table_normal = c.table_normal
+        return Truth(self.t, self._qpos[self._qs].copy(), self._qvel[self._vs].copy(), self.tau, P[0], R_E,
+                     {f: P[2 + i] for i, f in enumerate(self.bodies)}, c,
+                     self._object_ws(P[1], self._xmat[self.obj]), self.w_true)
 
     # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
+    def _truth_offsets(self, n: int) -> dict[str, tuple[int, int]]:
+        offsets, i = {}, 0
+        for name, shape in truth_columns(n, tuple(self.bodies)).items():
+            size = int(np.prod(shape)) if shape else 1
+            offsets[name] = (i, i + size)
+            i += size
+        return offsets
+
+    def write_truth(self, out: np.ndarray) -> None:
+        """flatten_truth(self.truth(), ...) without building the Truth: straight from MjData into out (a log
+        row's truth part, truth_columns order); tests/test_tasks_runner.py checks the two agree bit for bit."""
+        c = twin.contact_forces(self.model, self.data)
+        self._table_normal = c.table_normal
+        at, xpos = self._truth_at, self._xpos
+        out[0:5] = (self.t, c.hand_object, c.hand_table, c.object_table, c.links_table)
+        a, b = at["q_true"]
+        out[a:b] = self._qpos[self._qs]
+        a, b = at["b_p_E"]
+        out[a:b] = xpos[self.e_body]
+        a, b = at["b_R_E"]
+        out[a:b] = self._xmat[self.e_body]
+        a, b = at["F_hand_object_ws"]
+        out[a:b] = c.hand_object_ws
+        a, b = at["F_hand_table_ws"]
+        out[a:b] = c.hand_table_ws
+        a, b = at["object_ws"]
+        out[a:b] = self._object_ws(xpos[self.obj], self._xmat[self.obj])
+        for key, bid in self.bodies.items():
+            a, b = at[f"b_p_{key}"]
+            out[a:b] = xpos[bid]
+
     def _w_true(self) -> np.ndarray:
-        s = self.data.sensordata
+        s = self._sens
         if self._ft is not None:  # force and torque adjacent in sensordata: one negated slice
             return -s[self._ft]
         return twin.ft_reading_to_w_meas(s[self.f_adr], s[self.t_adr])

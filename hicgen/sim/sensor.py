@@ -45,12 +45,17 @@ class FTSensor:
     """Turns the twin's true w_meas (hand on sensor, S axes) into a biased, drifting, noisy, clipped,
     filtered reading; one read per control tick of period dt."""
 
+    NOISE_BLOCK = 4096  # readings of noise drawn at once (the same stream as one draw per reading)
+
     def __init__(self, params: SensorParams, rng: np.random.Generator, dt: float):
         self.p, self.rng, self.dt = params, rng, dt
         self.std = np.r_[np.full(3, params.noise_std[0]), np.full(3, params.noise_std[1])]
         self.bias, self.drift = np.asarray(params.bias, float), np.asarray(params.drift, float)
+        self._drifts = bool(np.any(self.drift != 0.0))
         self.limit = None if params.saturation is None else np.asarray(params.saturation, float)
+        self._neg_limit = None if self.limit is None else -self.limit
         self.beta = None if params.lowpass_hz is None else 1.0 - np.exp(-2 * np.pi * params.lowpass_hz * dt)
+        self._noise, self._i = np.empty((0, 6)), 0
         self.reset()
 
     def reset(self) -> None:
@@ -58,11 +63,22 @@ class FTSensor:
         self.k = 0
         self.state: np.ndarray | None = None
 
+    def _next_noise(self) -> np.ndarray:
+        """noise_k * std: standard normals drawn NOISE_BLOCK readings at a time from rng (the same numbers,
+        in the same order, as rng.normal(0, 1, 6) per reading)."""
+        if self._i == len(self._noise):
+            self._noise, self._i = self.rng.standard_normal((self.NOISE_BLOCK, 6)) * self.std, 0
+        self._i += 1
+        return self._noise[self._i - 1]
+
     def read(self, w_true: np.ndarray) -> np.ndarray:
-        raw = w_true + self.bias + self.drift * (self.k * self.dt) + self.rng.normal(0.0, 1.0, 6) * self.std
+        raw = w_true + self.bias
+        if self._drifts:  # + 0 * t changes no reading: skipped
+            raw += self.drift * (self.k * self.dt)
+        raw += self._next_noise()
         self.k += 1
-        if self.limit is not None:
-            raw = np.clip(raw, -self.limit, self.limit)
+        if self.limit is not None:  # = np.clip(raw, -limit, limit), without its dispatch cost
+            np.minimum(np.maximum(raw, self._neg_limit, out=raw), self.limit, out=raw)
         if self.beta is None:
             return raw
         self.state = raw if self.state is None else self.state + self.beta * (raw - self.state)

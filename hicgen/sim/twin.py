@@ -14,7 +14,8 @@ largest per-link normal force of a robot link capsule on the table, plus the for
 exerts on the object in ws axes (contact-frame forces as mj_contactForce gives them, read from
 efc_force for elliptic cones; the frame's normal points from geom1 to geom2 and the force acts on
 geom2 along it). Ids, mu and r are resolved once per model (a weak-keyed cache).
-Cost on this machine with 4 pad contacts: physics_step ~ mj_step + 7 us, contact_forces ~ 18 us.
+Cost on this machine with 4 pad contacts: physics_step ~ mj_step + 7 us (+ 2 us with the table normal of a
+contact_forces taken at the same state, as TwinPlant does), contact_forces ~ 15 us.
 
 Contact stiffness (measure_contact_stiffness, hand pressing the object with known forces 5..20 N, E
 height at rest): k_e = 1.47e4 N/m, linear to 1e-4, the same at dt = 1 ms and 0.5 ms (a stiff rubber
@@ -64,6 +65,7 @@ class ContactForces:
     links_table: float
     hand_object_ws: np.ndarray
     hand_table_ws: np.ndarray  # (3) the force the hand exerts on the table, ws axes (the wipe's friction)
+    table_normal: float = 0.0  # N under the object as physics_step takes it: m g + the pad-object normal forces
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,9 +82,11 @@ class _Ids:
     g_n: float              # gravity along -z_table (m/s^2)
     frictionloss: np.ndarray  # view of model.dof_frictionloss
     efc_direct: bool        # elliptic cones, condim 3 everywhere: contact forces read from efc_force
+    table_axes_world: bool  # ws_R_table is exactly I: the ws force vectors are the world ones (no product)
 
 
 _IDS: "weakref.WeakKeyDictionary[mujoco.MjModel, _Ids]" = weakref.WeakKeyDictionary()
+_FN_F1_F2 = np.arange(3)  # the three efc rows of an elliptic condim-3 contact: normal, two frictional
 
 
 def _ids(model: mujoco.MjModel) -> _Ids:
@@ -104,7 +108,8 @@ def _ids(model: mujoco.MjModel) -> _Ids:
                    g_n=-float(model.opt.gravity @ R[:, 2]), frictionloss=model.dof_frictionloss,
                    efc_direct=bool(model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and np.all(model.pair_dim == 3)
                                    and np.all(model.geom_condim[model.geom_contype != 0] == 3)
-                                   and np.all(model.geom_condim[model.geom_conaffinity != 0] == 3)))
+                                   and np.all(model.geom_condim[model.geom_conaffinity != 0] == 3)),
+                   table_axes_world=bool(np.array_equal(R, np.eye(3))))
         _IDS[model] = ids
     return ids
 
@@ -113,8 +118,7 @@ def _frame_forces(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids", rows:
     """[fn, f1, f2] of those contacts in their frames, as mj_contactForce gives them; read straight
     from efc_force when the cone is elliptic and every contact has condim 3 (stored in that order)."""
     if ids.efc_direct:
-        adr, ef = data.contact.efc_address, data.efc_force
-        return [ef[int(adr[i]):int(adr[i]) + 3].tolist() for i in rows]
+        return data.efc_force[data.contact.efc_address[rows][:, None] + _FN_F1_F2].tolist()
     f6, out = np.zeros(6), []
     for i in rows:
         mujoco.mj_contactForce(model, data, i, f6)
@@ -145,25 +149,30 @@ def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
                 rows.append(i)
                 kinds.append(int(model.geom_bodyid[link]))
     if rows:
-        frames = con.frame
-        for i, kind, (fn, f1, f2) in zip(rows, kinds, _frame_forces(model, data, ids, rows)):
+        frames = con.frame[rows].tolist()
+        for frame, kind, (fn, f1, f2) in zip(frames, kinds, _frame_forces(model, data, ids, rows)):
             if isinstance(kind, float):  # +-1: pad on the object, +-2: pad on the table (sign: geom2 is it)
                 f, sign = (f_ho, kind) if abs(kind) == 1.0 else (f_ht, kind / 2.0)
                 if abs(kind) == 1.0:
                     hand_object += fn
                 else:
                     hand_table += fn
-                n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[i].tolist()
+                n0, n1, n2, t0, t1, t2, u0, u1, u2 = frame
                 f[0] += sign * (fn * n0 + f1 * t0 + f2 * u0)
                 f[1] += sign * (fn * n1 + f1 * t1 + f2 * u1)
                 f[2] += sign * (fn * n2 + f1 * t2 + f2 * u2)
             else:
                 per_link[kind] = per_link.get(kind, 0.0) + fn
-    f_ho = np.array(f_ho)
-    object_table = max(0.0, float(model.body_mass[ids.obj_body]) * ids.g_n - float(f_ho @ ids.ws_R_table[:, 2]))
+    weight = float(model.body_mass[ids.obj_body]) * ids.g_n
+    f_ho, f_ht = np.array(f_ho), np.array(f_ht)
+    if ids.table_axes_world:  # R = I exactly: R^T f = f and f . R[:, 2] = f_z, bit for bit (no product)
+        object_table, ws_ho, ws_ht = max(0.0, weight - float(f_ho[2])), f_ho, f_ht
+    else:
+        object_table = max(0.0, weight - float(f_ho @ ids.ws_R_table[:, 2]))
+        ws_ho, ws_ht = ids.ws_R_table.T @ f_ho, ids.ws_R_table.T @ f_ht
     return ContactForces(hand_object=max(0.0, hand_object), hand_table=max(0.0, hand_table), object_table=object_table,
-                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ids.ws_R_table.T @ f_ho,
-                         hand_table_ws=ids.ws_R_table.T @ np.array(f_ht))
+                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ws_ho, hand_table_ws=ws_ht,
+                         table_normal=weight + hand_object)
 
 
 def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData) -> float:
@@ -189,9 +198,10 @@ def set_table_friction(model: mujoco.MjModel, normal_force: float) -> None:
     fl[a + 2] = f * ids.r_yaw
 
 
-def physics_step(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """One mj_step with the table friction set from the last step's actual normal force (Coulomb)."""
-    set_table_friction(model, table_normal_force(model, data))
+def physics_step(model: mujoco.MjModel, data: mujoco.MjData, table_normal: float | None = None) -> None:
+    """One mj_step with the table friction set from the last step's actual normal force (Coulomb);
+    table_normal: that force when already known for this state (contact_forces(model, data).table_normal)."""
+    set_table_friction(model, table_normal_force(model, data) if table_normal is None else table_normal)
     mujoco.mj_step(model, data)
 
 

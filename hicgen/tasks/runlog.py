@@ -1,6 +1,8 @@
-"""The typed run log: one row per control tick in a preallocated float matrix (doubling when full),
-written with one concatenate per tick; named columns are views into it; saved to .npz (one array per
-field), with the phase table and run metadata, and loadable back."""
+"""The typed run log: one row per control tick in a preallocated float matrix (doubling when full):
+the controller's side (phase, status, q, tau, diagnostics, reference) written by one concatenate, the
+plant's Truth by the plant itself when it can (TwinPlant.write_truth: no Truth object per tick) or
+flattened from its Truth; named columns are views into it; saved to .npz (one array per field), with
+the phase table and run metadata, and loadable back."""
 
 from __future__ import annotations
 
@@ -9,24 +11,25 @@ from pathlib import Path
 
 import numpy as np
 
+from hicgen.sim.plant import flatten_truth, truth_columns
 from hicgen.tasks.blocks import F, S, X, XD, XDD
 
-_NAN3 = np.full(3, np.nan)
 # Integer fields, stored exactly in the float row (uint32 status words fit in a double).
 INTEGER = {"phase": np.int16, "status": np.uint32, "latched": np.uint32}
+# The controller's side of a row: q (as the controller got it), tau (its output), ws_F and x (its
+# diagnostics), ref (the reference it was given).
+CONTROLLER = ("phase", "status", "latched", "q", "tau", "ws_F", "x", "ref")
 
 
 def columns(n: int, bodies: tuple[str, ...]) -> dict[str, tuple[int, ...]]:
-    """Field name -> per-tick shape, in row order. Measured: q (as the controller got it), tau (its
-    output), ws_F and x (its diagnostics), ref (the reference it was given); the plant's Truth:
-    q_true, b_p_E, b_R_E, the contact forces F_*, object_ws and b_p_<tracked link>. (Truth's qd,
-    tau_applied and w_true are not logged: no gate or plot reads them, and each column costs time.)"""
+    """Field name -> per-tick shape (the order of arrays() and of the saved file). Measured: q, tau, ws_F,
+    x, ref (CONTROLLER); the plant's Truth: t, q_true, b_p_E, b_R_E, the contact forces F_*, object_ws
+    and b_p_<tracked link> (hicgen.sim.plant.truth_columns)."""
+    truth = truth_columns(n, bodies)
     cols = {"t": (), "phase": (), "status": (), "latched": (),
             "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
-            "q": (n,), "tau": (n,), "ws_F": (3,), "x": (6,), "ref": (24,),
-            "q_true": (n,), "b_p_E": (3,), "b_R_E": (3, 3),
-            "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,)}
-    cols.update({f"b_p_{b}": (3,) for b in bodies})
+            "q": (n,), "tau": (n,), "ws_F": (3,), "x": (6,), "ref": (24,)}
+    cols.update({k: v for k, v in truth.items() if k not in cols})
     return cols
 
 
@@ -34,29 +37,42 @@ class RunLog:
     def __init__(self, n: int, bodies: tuple[str, ...], capacity: int = 4096):
         self.n, self.bodies = n, tuple(bodies)
         self.spec = columns(n, self.bodies)
+        # row layout: the controller's side, then the plant's truth as one contiguous block
         self.offsets, i = {}, 0
-        for name, shape in self.spec.items():
+        for name in (*CONTROLLER, *truth_columns(n, self.bodies)):
+            shape = self.spec[name]
             size = int(np.prod(shape)) if shape else 1
             self.offsets[name] = (i, i + size)
             i += size
         self.width = i
+        self.head = self.offsets["ref"][1]  # row[:head] controller, row[head:] truth
         self.k = 0
         self.rows = np.zeros((capacity, self.width))
+
+    def _row(self) -> np.ndarray:
+        k = self.k
+        if k == len(self.rows):
+            self.rows = np.concatenate([self.rows, np.zeros_like(self.rows)])
+        self.k = k + 1
+        return self.rows[k]
+
+    def _controller(self, row, phase, m, tau, status, latched, ws_F, x, ref) -> None:
+        row[0:3] = (phase, status, latched)
+        np.concatenate((m.q, tau, ws_F, x, ref), out=row[3:self.head])
 
     def record(self, phase: int, m, tau, status: int, d, ref, truth) -> None:
         """One tick: the measurement m, the controller's output and diagnostics d, the reference and the
         plant's Truth at the same instant."""
-        k = self.k
-        if k == len(self.rows):
-            self.rows = np.concatenate([self.rows, np.zeros_like(self.rows)])
-        c = truth.contact
-        scalars = np.array((truth.t, phase, status, d.latched, c.hand_object, c.hand_table, c.object_table,
-                            c.links_table))
-        parts = [scalars, m.q, tau, d.ws_F, d.x, ref, truth.q, truth.b_p_E, truth.b_R_E.ravel(), c.hand_object_ws,
-                 getattr(c, "hand_table_ws", _NAN3), truth.object_ws]
-        parts += [truth.b_p_bodies[b] for b in self.bodies]
-        np.concatenate(parts, out=self.rows[k])
-        self.k = k + 1
+        row = self._row()
+        self._controller(row, phase, m, tau, status, d.latched, d.ws_F, d.x, ref)
+        flatten_truth(truth, self.bodies, row[self.head:])
+
+    def record_plant(self, phase: int, m, tau, status: int, latched: int, ws_F, x, ref, plant) -> None:
+        """record() with the truth written by the plant into the row (plant.write_truth(out), the layout of
+        hicgen.sim.plant.truth_columns) and the diagnostics as values (latched) and live views (ws_F, x)."""
+        row = self._row()
+        self._controller(row, phase, m, tau, status, latched, ws_F, x, ref)
+        plant.write_truth(row[self.head:])
 
     def arrays(self) -> "LogData":
         rows = self.rows[: self.k]

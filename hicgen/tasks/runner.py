@@ -112,7 +112,13 @@ class Runner:
         if not hic:
             ref[:] = np.nan
         on_tick = phase.on_tick
-        read, apply, truth, advance, record = plant.read, plant.apply, plant.truth, plant.step, log.record
+        read, apply, advance = plant.read, plant.apply, plant.step
+        d = step.diag
+        ws_F, x = d.ws_F, d.x  # live views of the diagnostics (refreshed by step.read)
+        if hasattr(plant, "write_truth"):  # the plant writes its truth into the log row (no Truth per tick)
+            rec, truth = log.record_plant, None
+        else:
+            rec, truth = log.record, plant.truth
         fired = None
         k = 0
         m = read()
@@ -125,9 +131,12 @@ class Runner:
                 tau, st = step.hic(m.q, m.w_meas, ref)
             else:
                 tau, st = step.approach(m.q)
-            d = step.read()
+            step.read()
             apply(tau)
-            record(index, m, tau, st, d, ref, truth())
+            if truth is None:
+                rec(index, m, tau, st, d.latched, ws_F, x, ref, plant)
+            else:
+                rec(index, m, tau, st, d, ref, truth())
             advance()
             for h in on_tick:
                 h(t, m, ctx)
