@@ -149,7 +149,6 @@ class TwinPlant:
             self.qadr, np.arange(self.qadr[0], self.qadr[0] + n)) else self.qadr
         self._vs = slice(int(self.dofadr[0]), int(self.dofadr[0]) + n) if np.array_equal(
             self.dofadr, np.arange(self.dofadr[0], self.dofadr[0] + n)) else self.dofadr
-        self._truth_at = self._truth_offsets(n)
         self.perturbations = tuple(params.perturbations)
         self.reset(np.zeros(len(self.qadr)))
 
@@ -162,6 +161,9 @@ class TwinPlant:
         d = self.data
         self._qpos, self._qvel, self._ctrl, self._sens = d.qpos, d.qvel, d.ctrl, d.sensordata
         self._xpos, self._xmat = d.xpos, d.xmat
+        # live views (rows) of what write_truth copies: E's position and rotation, the object's pose, the links
+        self._truth_views = (d.xpos[self.e_body], d.xmat[self.e_body], d.xpos[self.obj], d.xmat[self.obj],
+                             tuple(d.xpos[bid] for bid in self.bodies.values()))
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
         self.k = 0
@@ -208,36 +210,15 @@ class TwinPlant:
                      self._object_ws(P[1], self._xmat[self.obj]), self.w_true)
 
     # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
-    def _truth_offsets(self, n: int) -> dict[str, tuple[int, int]]:
-        offsets, i = {}, 0
-        for name, shape in truth_columns(n, tuple(self.bodies)).items():
-            size = int(np.prod(shape)) if shape else 1
-            offsets[name] = (i, i + size)
-            i += size
-        return offsets
-
     def write_truth(self, out: np.ndarray) -> None:
         """flatten_truth(self.truth(), ...) without building the Truth: straight from MjData into out (a log
         row's truth part, truth_columns order); tests/test_tasks_runner.py checks the two agree bit for bit."""
         c = twin.contact_forces(self.model, self.data)
         self._table_normal = c.table_normal
-        at, xpos = self._truth_at, self._xpos
         out[0:5] = (self.t, c.hand_object, c.hand_table, c.object_table, c.links_table)
-        a, b = at["q_true"]
-        out[a:b] = self._qpos[self._qs]
-        a, b = at["b_p_E"]
-        out[a:b] = xpos[self.e_body]
-        a, b = at["b_R_E"]
-        out[a:b] = self._xmat[self.e_body]
-        a, b = at["F_hand_object_ws"]
-        out[a:b] = c.hand_object_ws
-        a, b = at["F_hand_table_ws"]
-        out[a:b] = c.hand_table_ws
-        a, b = at["object_ws"]
-        out[a:b] = self._object_ws(xpos[self.obj], self._xmat[self.obj])
-        for key, bid in self.bodies.items():
-            a, b = at[f"b_p_{key}"]
-            out[a:b] = xpos[bid]
+        p_E, R_E, p_obj, R_obj, bodies = self._truth_views
+        np.concatenate((self._qpos[self._qs], p_E, R_E, c.hand_object_ws, c.hand_table_ws, self._object_ws(p_obj, R_obj), *bodies),
+                       out=out[5:])
 
     def _w_true(self) -> np.ndarray:
         s = self._sens
