@@ -123,7 +123,25 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Funct
             d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_")
             d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
             out.append(("4ba75ee's forms (today's inputs and damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
+    with _without_fallback():
+        out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out
+
+
+WITHOUT_FALLBACK = "(for comparison) today's law without the damped fallback: one 6x6 LDL^T (mu = 0 always)"
+
+
+@contextlib.contextmanager
+def _without_fallback():
+    """The inner loop with mu = 0 whatever the pivot: its LDL^T is the exact one the pivot test already
+    factors (cse shares it), so the second 6x6 factorization of the in-graph fallback disappears. Equal to the
+    law where the pivot is at or above pivot_bound (every bench state); not a law to ship."""
+    keep = hic_law.inner_loop_tau
+    hic_law.inner_loop_tau = lambda h, J, Bf, w, op, a, g0, mu: keep(h, J, Bf, w, op, a, g0, 0.0)
+    try:
+        yield
+    finally:
+        hic_law.inner_loop_tau = keep
 
 
 def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn: Path, build: Path,
