@@ -74,8 +74,9 @@ def _demo(args) -> int:
 
     ctrl = _controller(args)
     out = Path(args.out) if args.out else ROOT / "out" / "demo"
-    summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render,
-                       video=lambda log: _video(ctrl.robot.cfg, log, out / "task.mp4"))  # in seed0's worker
+    summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render)
+    if not args.no_render and args.seeds:
+        summary["video"] = _video(ctrl.robot.cfg, out / "log_seed0.npz", out / "task.mp4")
     print_summary(summary, out)
     return 0 if summary["passed"] else 1  # a failed gate fails `hicgen demo` / `make demo`
 

@@ -1,9 +1,10 @@
 """`make demo`: drag_to_edge on the MuJoCo twin with the generated controller over several noise
 seeds at 1 kHz, the same task at 300 Hz, and the wipe task; runs in parallel across the cores
 (multiprocessing, fork), prints progress per run and phase, writes summary.json (which gates failed),
-one log per run, plots, a picture and (given a video writer) the first seed's video to out/demo/, the
-drawing done by the worker of the run drawn while the others run. A failed run still writes its log and
-summary; `passed` is false when any gate of any run fails (the CLI then exits non-zero)."""
+one log per run, plots and a picture to out/demo/ (drawn by the worker of the run drawn). A failed run still
+writes its log and summary; `passed` is false when any gate of any run fails (the CLI then exits non-zero).
+The CLI renders the first seed's video after the runs: rendered in a worker during the runs (tried), it
+slowed the runs beside it from ~11x to ~3.7x real time and `make demo` was no faster."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -31,7 +31,6 @@ PLANT_300HZ = PlantParams(control_hz=300.0, scene=twin.SceneParams(timestep=1.0 
 CONTROLLER_300HZ: dict = {}
 
 _SETUP: Setup | None = None  # set before the worker pool forks
-_VIDEO: Callable[[Path], dict] | None = None  # video writer of a saved log (the CLI's), set before the fork
 
 # What `hicgen demo` runs; None: the config's [task] table (drag, wipe) and its geometry's scene.
 DEMO_PARAMS: DragToEdgeParams | None = None
@@ -47,7 +46,6 @@ class Job:
     plots: tuple[str, ...] = ()   # plots.PLOTS names drawn from this run's log, in the worker
     prefix: str = ""              # of the plot file names
     render: bool = False          # task.png from this run
-    video: bool = False           # and its video (with a video writer)
 
 
 def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | None, plots: bool = True,
@@ -56,8 +54,7 @@ def jobs(seeds, params, plant, controller, also_300hz: bool, wipe: WipeParams | 
     from hicgen.tasks.plots import PLOTS
 
     out = [Job(f"seed{s}", "seeds", RunSpec("drag_to_edge", params, plant, dict(controller), s),
-               tuple(PLOTS) if plots and i == 0 else (), "", render and i == 0, render and i == 0)
-           for i, s in enumerate(seeds)]
+               tuple(PLOTS) if plots and i == 0 else (), "", render and i == 0) for i, s in enumerate(seeds)]
     if also_300hz:
         plant_300 = dataclasses.replace(plant, control_hz=PLANT_300HZ.control_hz,
                                         scene=dataclasses.replace(plant.scene, timestep=PLANT_300HZ.scene.timestep))
@@ -101,24 +98,21 @@ def run_job(job: Job, out: Path) -> dict:
             m["plot_error"] = repr(exc)
     if path and job.render:
         pictures = render_log(_SETUP.cfg, path, out)
-    video = _VIDEO(path) if path and job.video and _VIDEO is not None else None
     m["run_start_s"], m["run_end_s"], m["drawing_s"] = t0, t1, time.monotonic() - t1
     return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
                          control_hz=job.spec.plant.control_hz, log=path.name if path else None,
                          status=m.get("status"), failure=m.get("failure"), gates=o.gates,
-                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures, video=video))
+                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures))
 
 
 def _worker(args):
     return run_job(*args)
 
 
-def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None = None,
-             video: Callable[[Path], dict] | None = None) -> list[dict]:
-    """Every job, in parallel over the cores (fork: the setup and the video writer are inherited, never
-    pickled)."""
-    global _SETUP, _VIDEO
-    _SETUP, _VIDEO = setup, video
+def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None = None) -> list[dict]:
+    """Every job, in parallel over the cores (fork: the setup is inherited, never pickled)."""
+    global _SETUP
+    _SETUP = setup
     workers = min(len(job_list), workers or os.cpu_count() or 1)
     if workers <= 1 or "fork" not in mp.get_all_start_methods():
         return [run_job(j, out) for j in job_list]
@@ -130,10 +124,9 @@ def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None =
 def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | None = None,
              plant: PlantParams | None = None, controller: dict | None = None, also_300hz: bool | None = None,
              wipe: WipeParams | None | str = "default", render: bool = True, plots: bool = True,
-             workers: int | None = None, video: Callable[[Path], dict] | None = None) -> dict:
+             workers: int | None = None) -> dict:
     """Every run, then summary.json; params/also_300hz/wipe default to DEMO_PARAMS/DEMO_300HZ/DEMO_WIPE
-    (wipe=None: no wipe run). video(log_path) -> dict writes the first seed's video in its worker (with
-    render), while the other runs go on; its result is summary["video"]."""
+    (wipe=None: no wipe run)."""
     params = (DEMO_PARAMS or cfg.task.drag) if params is None else params
     also_300hz = DEMO_300HZ if also_300hz is None else also_300hz
     wipe = DEMO_WIPE if wipe == "default" else wipe
@@ -144,10 +137,10 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
     wall = time.perf_counter()
     setup = Setup.build(cfg, ctrl)
     job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe, plots, render)
-    job_list.sort(key=lambda j: not (j.plots or j.render or j.video))  # the runs that also draw go first
+    job_list.sort(key=lambda j: not (j.plots or j.render))  # the runs that also draw go first
     print(f"{len(job_list)} runs on {min(len(job_list), workers or os.cpu_count() or 1)} processes: "
           + ", ".join(j.label for j in job_list), flush=True)
-    runs = run_jobs(setup, job_list, out, workers, video if render else None)
+    runs = run_jobs(setup, job_list, out, workers)
     wall = time.perf_counter() - wall  # runs, their plots and the picture
     by_group = {g: [r for r in runs if r["group"] == g] for g in ("seeds", "300hz", "wipe")}
     gates = combine([r["gates"] for r in by_group["seeds"]])
@@ -170,12 +163,8 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
                     processes=min(len(job_list), workers or os.cpu_count() or 1)))
     summary["plots"] = [f for r in runs for f in r.pop("plots")]
     summary["pictures"] = next((r["pictures"] for r in runs if r["pictures"]), {})
-    video_of = next((r["video"] for r in runs if r["video"]), None)
-    if video_of is not None:
-        summary["video"] = video_of
     for r in runs:
         r.pop("pictures")
-        r.pop("video")
     (out / "summary.json").write_text(dumps(summary))
     return summary
 
@@ -214,7 +203,7 @@ def print_summary(summary: dict, out: Path = Path("out/demo"), file=sys.stdout) 
     p(f"\n{t['simulated_s']:.0f} s simulated by runs on {t['processes']} processes in {t['loop_wall_s']:.1f} s "
       f"(first run start to last run end): {t['realtime_factor_loop']:.1f}x real time; per run "
       + ", ".join(f"{k} {v:.1f}x" for k, v in t["realtime_factor_per_run"].items() if v)
-      + f". With the plots, picture and video drawn in the workers: {t['wall_s']:.1f} s "
+      + f". With the plots and the picture drawn in the workers: {t['wall_s']:.1f} s "
       f"({t['realtime_factor_overall']:.1f}x)"
       + (f"; drawing {', '.join(f'{k} {v:.1f} s' for k, v in t['drawing_s'].items())}" if t.get("drawing_s") else "") + ".")
     pics = summary.get("pictures", {})
