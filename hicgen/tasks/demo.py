@@ -1,8 +1,9 @@
 """`make demo`: drag_to_edge on the MuJoCo twin with the generated controller over several noise
 seeds at 1 kHz, the same task at 300 Hz, and the wipe task; runs in parallel across the cores
 (multiprocessing, fork), prints progress per run and phase, writes summary.json (which gates failed),
-one log per run, plots and a picture to out/demo/ (drawn by the worker of the run drawn). A failed run still
-writes its log and summary; `passed` is false when any gate of any run fails (the CLI then exits non-zero).
+one log per run, plots and a picture to out/demo/ (drawn in the workers from the saved logs once every
+run is done, so the runs pack on the cores). A failed run still writes its log and summary; `passed` is
+false when any gate of any run fails (the CLI then exits non-zero).
 The CLI renders the first seed's video after the runs: rendered in a worker during the runs (tried), it
 slowed the runs beside it from ~11x to ~3.7x real time and `make demo` was no faster."""
 
@@ -76,48 +77,77 @@ def _progress(label: str):
 
 
 def run_job(job: Job, out: Path) -> dict:
-    """One run in a worker: log saved, a small result returned (the log stays on disk)."""
+    """One run in a worker: log saved, a small result returned (the log stays on disk); drawn later."""
     t0 = time.monotonic()  # system-wide: comparable between the workers
     o = run_one(_SETUP, job.spec, _progress(job.label))
     path = o.save_log(out / f"log_{job.label}.npz")
-    t1 = time.monotonic()
     m = o.metrics
+    m["run_start_s"], m["run_end_s"] = t0, time.monotonic()
     print(f"[{job.label}] {m.get('status')}{' (' + str(m.get('failure')) + ')' if m.get('failure') else ''}: "
           f"{sum(g['pass'] for g in o.gates.values())}/{len(o.gates)} gates pass, "
           f"{m.get('sim_time_s') or 0:.1f} s simulated in {m.get('wall_time_s') or 0:.1f} s "
           f"({m.get('realtime_factor') or 0:.1f}x real time)"
           + (f"\n{m['error']}" if m.get("error") else ""), flush=True)
-    files, pictures = [], None
-    if path and job.plots:
-        from hicgen.tasks.plots import write_plots
-
-        try:
-            files = write_plots(path, out, prefix=job.prefix, which=job.plots)
-        except Exception as exc:  # a plot bug must not lose the runs' summary; it is reported
-            print(f"[{job.label}] plots failed: {exc!r}", flush=True)
-            m["plot_error"] = repr(exc)
-    if path and job.render:
-        pictures = render_log(_SETUP.cfg, path, out)
-    m["run_start_s"], m["run_end_s"], m["drawing_s"] = t0, t1, time.monotonic() - t1
     return jsonable(dict(label=job.label, group=job.group, task=job.spec.task, seed=job.spec.seed,
                          control_hz=job.spec.plant.control_hz, log=path.name if path else None,
                          status=m.get("status"), failure=m.get("failure"), gates=o.gates,
-                         failed_gates=o.failed_gates, metrics=m, plots=files, pictures=pictures))
+                         failed_gates=o.failed_gates, metrics=m, plots=[], pictures=None))
+
+
+def draw_job(job: Job, what: str, out: Path) -> dict:
+    """The plots ("plots") or the picture ("picture") of a saved run: {"plots"/"pictures", "plot_error", "drawing_s"}."""
+    t0 = time.monotonic()
+    path = out / f"log_{job.label}.npz"
+    res: dict = {}
+    if what == "plots":
+        from hicgen.tasks.plots import write_plots
+
+        try:
+            res["plots"] = write_plots(path, out, prefix=job.prefix, which=job.plots)
+        except Exception as exc:  # a plot bug must not lose the runs' summary; it is reported
+            print(f"[{job.label}] plots failed: {exc!r}", flush=True)
+            res["plot_error"] = repr(exc)
+    else:
+        res["pictures"] = render_log(_SETUP.cfg, path, out)
+    res["drawing_s"] = time.monotonic() - t0
+    return jsonable(res)
 
 
 def _worker(args):
     return run_job(*args)
 
 
+def _drawer(args):
+    return draw_job(*args)
+
+
 def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None = None) -> list[dict]:
-    """Every job, in parallel over the cores (fork: the setup is inherited, never pickled)."""
+    """Every job, in parallel over the cores (fork: the setup is inherited, never pickled): the runs first
+    (they pack on the cores), then their plots and pictures (drawn from the saved logs)."""
     global _SETUP
     _SETUP = setup
     workers = min(len(job_list), workers or os.cpu_count() or 1)
+    def drawings(done):
+        return [(j, what, out) for j, r in zip(job_list, done) if r["log"]
+                for what, wanted in (("plots", j.plots), ("picture", j.render)) if wanted]
+
     if workers <= 1 or "fork" not in mp.get_all_start_methods():
-        return [run_job(j, out) for j in job_list]
-    with mp.get_context("fork").Pool(workers) as pool:
-        done = pool.map(_worker, [(j, out) for j in job_list], chunksize=1)
+        done = [run_job(j, out) for j in job_list]
+        draws = drawings(done)
+        drawn = [draw_job(*d) for d in draws]
+    else:
+        with mp.get_context("fork").Pool(workers) as pool:
+            done = pool.map(_worker, [(j, out) for j in job_list], chunksize=1)
+            draws = drawings(done)
+            drawn = pool.map(_drawer, draws, chunksize=1)
+    by_label = {r["label"]: r for r in done}
+    for (j, _, _), res in zip(draws, drawn):
+        r = by_label[j.label]
+        r["plots"] += res.get("plots", [])
+        r["pictures"] = res.get("pictures", r["pictures"])
+        if "plot_error" in res:
+            r["metrics"]["plot_error"] = res["plot_error"]
+        r["metrics"]["drawing_s"] = r["metrics"].get("drawing_s", 0.0) + res["drawing_s"]
     return done
 
 
@@ -137,7 +167,6 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
     wall = time.perf_counter()
     setup = Setup.build(cfg, ctrl)
     job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe, plots, render)
-    job_list.sort(key=lambda j: not (j.plots or j.render))  # the runs that also draw go first
     print(f"{len(job_list)} runs on {min(len(job_list), workers or os.cpu_count() or 1)} processes: "
           + ", ".join(j.label for j in job_list), flush=True)
     runs = run_jobs(setup, job_list, out, workers)
