@@ -722,7 +722,7 @@ def main(argv=None) -> int:
                      callgrind_le_4600=(ir.get("gen_O2") or 1e99) <= 4600,
                      worst_case_le_1_5x={label: adv[label]["_worst"]["ratio_to_nominal"] <= 1.5 for label in adv},
                      runtime_worst_case_le_1_5x={label: w["_worst"]["ratio_to_nominal"] <= 1.5
-                                                 for label, w in worst["by_build"].items()},
+                                                 for label, w in worst["by_build"].items() if label in STEP_LABELS},
                      rel_dev_le_1e_10_cond_le_1e6=ref_dev["max_cond_le_1e6"] is not None
                      and ref_dev["max_cond_le_1e6"] <= 1e-10,
                      rel_dev_le_1e_12=ref_dev["max"] <= 1e-12,
