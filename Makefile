@@ -13,9 +13,10 @@ GEN        := generated/$(ROBOT)
 setup: $(VENV_STAMP)
 
 $(VENV_STAMP): pyproject.toml
+	@echo "[setup] Python venv and packages (casadi, pin, mujoco, example-robot-data, ...): 1-3 min on a fresh machine"
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[test]"
+	$(PY) -m pip install --progress-bar off -e ".[test]"
 	touch $@
 
 include hicgen/exporter/build.mk
@@ -50,10 +51,10 @@ test: check-generated
 GL := $(shell ldconfig -p 2>/dev/null | grep -q libOSMesa && echo osmesa || echo egl)
 
 demo: $(VENV_STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --out out/demo
+	MUJOCO_GL=$${MUJOCO_GL:-$(GL)} $(PY) -m hicgen.cli demo --config $(CONFIG) --generated $(GEN) --out out/demo
 
 scenarios: $(VENV_STAMP)
-	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --out out/scenarios
+	$(PY) -m hicgen.cli scenarios --config $(CONFIG) --generated $(GEN) --out out/scenarios
 
 # The runtime's claims under adversarial inputs: ASan + UBSan (1e6 operations per robot), valgrind,
 # libFuzzer when clang is installed. A short version runs in `make test` (tests/test_fuzz.py).

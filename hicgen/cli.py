@@ -1,4 +1,4 @@
-"""hicgen command line: export, generate, inspect, demo, scenarios.
+"""hicgen command line: export, generate, inspect, demo, scenarios, replay, view.
 
 Every error is one line naming the file, field, frame or parameter (exit code 2); a run whose gates
 fail exits with 1. Default paths are relative to the repository, not the current directory."""
@@ -44,6 +44,25 @@ def _generate(args) -> int:
     return 0
 
 
+def _home(args) -> int:
+    """A tool-down posture above the configured object, by IK within the joint limits: a q_home line."""
+    import numpy as np
+
+    from hicgen.ik import IKSolver
+    from hicgen.tasks.geometry import Rz
+
+    robot = _robot(args)
+    g = robot.cfg.task.geometry
+    ik = IKSolver(robot.model, robot.cfg.frames.end_effector, robot.ws)
+    start = robot.q_home if robot.cfg.q_home is not None else 0.5 * (robot.q_lower + robot.q_upper)
+    q = ik.solve(np.r_[g.object_xy_ws, args.height], Rz(g.tool_yaw), start, np.random.default_rng(0), n_seeds=64,
+                 margin=0.2)
+    print(f"# tool down {args.height} m above the object at ws {tuple(g.object_xy_ws)}, yaw {g.tool_yaw} rad, "
+          f">= 0.2 rad inside the joint limits")
+    print("q_home = [" + ", ".join(f"{v:.4f}" for v in q) + "]")
+    return 0
+
+
 def _inspect(args) -> int:
     from hicgen.artifacts import ensure_primitives
     from hicgen.inspect import block_table, report
@@ -75,8 +94,46 @@ def _demo(args) -> int:
     ctrl = _controller(args)
     out = Path(args.out) if args.out else ROOT / "out" / "demo"
     summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render)
+    if not args.no_render and args.seeds:
+        summary["video"] = _video(ctrl.robot.cfg, out / "log_seed0.npz", out / "task.mp4")
     print_summary(summary, out)
     return 0 if summary["passed"] else 1  # a failed gate fails `hicgen demo` / `make demo`
+
+
+def _video(cfg, log: Path, video: Path, **kw) -> dict:
+    """The run's video (hicgen.sim.replay); a missing GL backend or encoder is a note, not a failure."""
+    from hicgen.sim.replay import replay
+    from hicgen.tasks.geometry import scene_of_geometry
+
+    try:
+        r = replay(cfg, log, video, scene=scene_of_geometry(cfg.task.geometry), **{"fps": 15.0, "size": (360, 640), **kw})
+        print(f"video: {video} ({r['frames']} frames, rendered in {r['render_s']:.0f} s)")
+        return {"file": video.name, **r}
+    except Exception as exc:  # noqa: BLE001
+        print(f"no video: {exc}")
+        return {"note": f"no video: {exc}"}
+
+
+def _replay(args) -> int:
+    from hicgen.config import load_robot_config
+
+    r = _video(load_robot_config(args.config), Path(args.log), Path(args.video), fps=args.fps,
+               size=tuple(args.size))
+    return 0 if "file" in r else 1
+
+
+def _view(args) -> int:
+    from hicgen.robot import Robot
+    from hicgen.sim.render import view
+    from hicgen.tasks.geometry import scene_of_geometry
+
+    robot = Robot.load(args.config)
+    try:
+        view(robot.cfg, scene_of_geometry(robot.cfg.task.geometry), q=robot.q_home)
+    except RuntimeError as exc:
+        print(f"hicgen: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
 
 
 def _scenarios(args) -> int:
@@ -109,6 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--exporter", default=str(EXPORTER))
     p.set_defaults(func=_generate)
 
+    p = sub.add_parser("home", help="print a q_home for robot.toml: tool down above the object, by IK")
+    p.add_argument("--config", required=True)
+    p.add_argument("--height", type=float, default=0.25, help="E above the table top (m)")
+    p.set_defaults(func=_home)
+
     p = sub.add_parser("inspect", help="blocks of the derivation and a report checked against the reference")
     p.add_argument("--config", required=True)
     p.add_argument("--exporter", default=str(EXPORTER))
@@ -126,13 +188,30 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--no-render", action="store_true")
         p.set_defaults(func=func)
 
+    p = sub.add_parser("replay", help="render a run's log offscreen to a video with its force and phase")
+    p.add_argument("log", help="out/demo/log_seed0.npz")
+    p.add_argument("--config", required=True)
+    p.add_argument("--video", default=str(ROOT / "out/demo/task.mp4"), help=".mp4 (ffmpeg) or .gif")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--size", type=int, nargs=2, default=(540, 960), metavar=("HEIGHT", "WIDTH"))
+    p.set_defaults(func=_replay)
+
+    p = sub.add_parser("view", help="MuJoCo's interactive viewer on the twin (needs a display)")
+    p.add_argument("--config", required=True)
+    p.set_defaults(func=_view)
+
     args = parser.parse_args(argv)
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen pictures; before anything imports mujoco
     from hicgen.controller import ParameterError, ProvenanceError
+    from hicgen.ik import NoIKSolution
     from hicgen.urdf_import import URDFImportError
 
     try:
         return args.func(args)
-    except (ConfigError, ProvenanceError, ParameterError, URDFImportError, FileNotFoundError) as exc:
+    except (ConfigError, ProvenanceError, ParameterError, URDFImportError, NoIKSolution, FileNotFoundError) as exc:
         print(f"hicgen: error: {exc}", file=sys.stderr)
         return 2
 

@@ -16,6 +16,7 @@ from hicgen import runtime_spec, urdf_import
 from hicgen.config import ConfigError, RobotConfig, check_bounds, load_robot_config
 
 G0 = 9.81  # m/s^2, the world's gravity along -z_world
+_BUILT: dict[int, tuple] = {}  # Robot.of: id(cfg) -> (cfg, Robot)
 
 
 def rpy_to_R(rpy) -> np.ndarray:
@@ -92,6 +93,14 @@ class Robot:
     @classmethod
     def load(cls, path: str | Path) -> "Robot":
         return cls(load_robot_config(path))
+
+    @classmethod
+    def of(cls, cfg: RobotConfig) -> "Robot":
+        """The Robot of a config object, built once per object (the scene and the IK take a config)."""
+        hit = _BUILT.get(id(cfg))
+        if hit is None or hit[0] is not cfg:
+            hit = _BUILT[id(cfg)] = (cfg, cls(cfg))
+        return hit[1]
 
     # ---------------------------------------------------------------------------- model
     @staticmethod
@@ -192,10 +201,44 @@ class Robot:
                 "torque_limits": self.torque_limits}[name]
 
     def _robot_default(self, name: str) -> np.ndarray:
-        dyn = self.imported.dynamics
+        if name == "joint_viscous":
+            return self.viscous_compensation()
+        if name == "c":
+            return self.compliance_default()
         return {"tau_max": self.torque_limits, "q_min": self.q_lower, "q_max": self.q_upper, "qd_max": self.qd_limit,
-                "null_q": self.q_home,
-                "joint_viscous": np.array([dyn.get(j, (0.0, 0.0))[0] for j in self.joint_names])}[name]
+                "null_q": self.q_home}[name]
+
+    def apparent_mass_ws(self, q) -> np.ndarray:
+        """Lambda_v = (J_v B^-1 J_v^T)^-1 of E's translation at q (whole robot), in ws axes (kg)."""
+        m, d = self.model, self.model.createData()
+        fid = m.getFrameId(self.cfg.frames.end_effector)
+        J = pin.computeFrameJacobian(m, d, np.asarray(q, float), fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        B = pin.crba(m, d, np.asarray(q, float))
+        B = np.triu(B) + np.triu(B, 1).T
+        R = self.ws.ws_R_b
+        return R @ np.linalg.inv(J @ np.linalg.solve(B, J.T)) @ R.T
+
+    def compliance_default(self, kappa: float = 0.7) -> np.ndarray:
+        """c = min(1, kappa / Lambda) per axis at q_home (x, y: the largest apparent mass in the table
+        plane): on a stuck contact each sample corrects a force error by c Lambda, stable below 2, no
+        ringing below 1; kappa = 0.7 leaves room for the task's other poses (docs/gain_design.md)."""
+        L = self.apparent_mass_ws(self.q_home)
+        t = kappa / float(np.linalg.eigvalsh(L[:2, :2]).max())
+        return np.minimum(1.0, np.array([t, t, kappa / L[2, 2]]))
+
+    def viscous_compensation(self, kappa: float = 0.5) -> np.ndarray:
+        """The URDF's joint damping b, compensated where a one-sample-old velocity can do it stably:
+        b dt <= kappa M_ii(q_home) (the discrete loop's gain per sample); elsewhere 0 (the damping stays
+        passive in the plant, which is safe). Which joints are left out is in self.notes."""
+        b = np.array([self.imported.dynamics.get(j, (0.0, 0.0))[0] for j in self.joint_names])
+        dt = float(self.cfg.controller.get("dt", (1e-3,))[0])
+        M = pin.crba(self.model, self.model.createData(), self.q_home)
+        out = np.where(b * dt <= kappa * np.diag(M), b, 0.0)
+        self.notes = tuple(getattr(self, "notes", ())) + tuple(
+            f"joint {j!r}: URDF damping {b[i]:g} Nms/rad is not compensated (b dt / M_ii = {b[i] * dt / M[i, i]:.2g} > "
+            f"{kappa}: a one-sample-old velocity would make it unstable); the plant keeps it as passive damping"
+            for i, j in enumerate(self.joint_names) if out[i] != b[i])
+        return out
 
     def _params(self) -> dict[str, np.ndarray]:
         """Every runtime parameter of this robot's controller: the config's [controller] values (a single

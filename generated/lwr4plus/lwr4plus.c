@@ -56,7 +56,7 @@ typedef struct {
   const casadi_real *arg[21];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[240];
+  casadi_real w[217];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -98,7 +98,7 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->D[5] = 50.0;
   p->c[0] = 1.0;
   p->c[1] = 1.0;
-  p->c[2] = 1.0;
+  p->c[2] = 0.18;
   p->K_f[0] = 0.07;
   p->K_f[1] = 0.07;
   p->K_f[2] = 0.07;
@@ -678,19 +678,19 @@ const char *lwr4plus_param_info(int i, size_t *offset, int *size, const double *
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 240)
+      sz_iw > 1 || sz_w > 217)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 240)
+      sz_iw > 1 || sz_w > 217)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 240)
+      sz_iw > 1 || sz_w > 217)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 240)
+      sz_iw > 1 || sz_w > 217)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 240)
+      sz_iw > 1 || sz_w > 217)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "f53915d8fd00bfebcd3cb7be6a4e792c"; }
+const char *lwr4plus_build_id(void) { return "f992352cdc6df409b5b41361b36b8eec"; }

@@ -6,7 +6,11 @@ frame S (`Robot.arm_urdf_text`: the payload's inertias removed), so the HIC law 
 the hand's inertia twice, once in M and once in the measured wrench. M, Minv, C_qdot, g are the
 whole robot's (the approach law has no F/T feedback; g is what the robot compensates or the law
 adds). Frame kinematics are the same in both. The exporter reads the imported URDF texts the Robot
-holds (never the vendor file), so the primitives are those of the model the reference checks."""
+holds (never the vendor file), so the primitives are those of the model the reference checks.
+
+Every primitive but Minv is also written as chain_<name> from `hicgen.exporter.chain`: recursions
+written for the robot's serial chain, the same functions with fewer SX operations; the law is
+derived from those (`hicgen.symbolic.primitives`), the Pinocchio ones check them."""
 
 from __future__ import annotations
 
@@ -19,8 +23,10 @@ from pathlib import Path
 import casadi as ca
 
 from hicgen.config import ConfigError
+from hicgen.exporter import chain
 
 ARM_PRIMITIVES = ("M", "Minv", "C_qdot")  # also exported for the arm up to S, as <name>_arm
+CHAIN_ARM_PRIMITIVES = ("M", "C_qdot")    # chain_<name>_arm
 
 SOURCE = Path(__file__).with_name("export.cpp")
 
@@ -30,7 +36,8 @@ def primitive_names(frames) -> list[str]:
     names = ["M", "Minv", "C_qdot", "g", *(f"{n}_arm" for n in ARM_PRIMITIVES)]
     for frame in frames:
         names += [f"pose_{frame}", f"J_{frame}", f"Jdot_qdot_{frame}"]
-    return names
+    chain_names = [n for n in names if n not in ("Minv", "Minv_arm")]
+    return names + [chain.PREFIX + n for n in chain_names]
 
 
 def export_primitives(robot, outdir: Path, exporter: Path) -> list[Path]:
@@ -52,6 +59,7 @@ def export_primitives(robot, outdir: Path, exporter: Path) -> list[Path]:
             f = ca.Function.load(str(tmp / "arm" / f"{name}.casadi"))
             renamed = ca.Function(f"{name}_arm", f.sx_in(), f.call(f.sx_in()), f.name_in(), f.name_out())
             renamed.save(str(tmp / f"{name}_arm.casadi"))
+        _export_chain(whole, arm, tmp, frames, robot)
         shutil.rmtree(tmp / "arm")
         whole.unlink()
         missing = [n for n in primitive_names(frames) if not (tmp / f"{n}.casadi").is_file()]
@@ -66,8 +74,21 @@ def export_primitives(robot, outdir: Path, exporter: Path) -> list[Path]:
     return [outdir / f"{n}.casadi" for n in primitive_names(frames)]
 
 
+def _export_chain(urdf: Path, arm: Path, outdir: Path, frames, robot) -> None:
+    """chain_<name>.casadi of the whole robot and chain_<name>_arm.casadi of the arm up to S."""
+    try:
+        fs = chain.chain_functions(urdf, frames, gravity=robot.gravity_b)
+        fs += [f for f in chain.chain_functions(arm, (), suffix="_arm", with_frames=False, gravity=robot.gravity_b)
+               if f.name()[len(chain.PREFIX):-len("_arm")] in CHAIN_ARM_PRIMITIVES]
+    except ValueError as exc:
+        raise ConfigError(f"{robot.cfg.path}: {exc}") from None
+    for f in fs:
+        f.save(str(outdir / f"{f.name()}.casadi"))
+
+
 def _run(exporter: Path, urdf: Path, outdir: Path, frames, robot) -> None:
-    proc = subprocess.run([str(exporter), str(urdf), str(outdir), *frames], capture_output=True, text=True)
+    gravity = "--gravity=" + ",".join(repr(float(g)) for g in robot.gravity_b)  # the mount's, base axes
+    proc = subprocess.run([str(exporter), gravity, str(urdf), str(outdir), *frames], capture_output=True, text=True)
     if proc.returncode != 0:
         msg = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit code {proc.returncode}"
         raise ConfigError(f"{robot.cfg.urdf} (imported by {robot.cfg.path.name}): exporter failed: {msg}")
