@@ -76,14 +76,37 @@ def test_rule_refuses_bad_inputs_by_name():
         gd.identification_phases(DragToEdgeParams(gain_design=True, F_des=3.0), None)
 
 
-def test_contact_stiffness_is_the_least_squares_slope():
-    rng = np.random.default_rng(0)
-    z = np.r_[np.full(150, 3.0e-3), np.full(150, 2.9e-3)] + rng.normal(0, 1e-7, 300)
-    F = 2.0 - 1.2e4 * (z - 3.0e-3) + rng.normal(0, 0.05, 300)
-    fit = gd.contact_stiffness(z, F)
-    assert fit.k_e == pytest.approx(1.2e4, rel=0.02) and fit.residual_rms == pytest.approx(0.05, rel=0.2)
+def test_level_stiffness_is_unbiased_under_encoder_noise_and_says_when_unresolved():
+    """Two static levels 0.1 mm apart (1.5 N on a 1.5e4 N/m pad). With z noise of 1e-7 m both the
+    fit through every sample and the levels' means find k_e. With 1e-4 m (the LWR4+'s z under 1e-4 rad
+    of joint noise) the per-sample regression is biased toward zero by the noise in its regressor
+    (it was how a q-noise campaign run came to k_e = -242 N/m and an exception); the means stay
+    unbiased, and a press too short for the noise is reported unresolved instead of designed on."""
+    k, n = 1.5e4, 150
+
+    def press(sz, seed, n=n):
+        rng = np.random.default_rng(seed)
+        z0 = np.r_[np.full(n, 3.0e-3), np.full(n, 3.0e-3 - 1.5 / k)]
+        F = 2.0 - k * (z0 - 3.0e-3) + rng.normal(0, 0.05, 2 * n)
+        return z0 + rng.normal(0, sz, 2 * n), F
+
+    z, F = press(1e-7, 0)
+    fit = gd.level_stiffness(z[:n], F[:n], z[n:], F[n:])
+    assert fit.resolved and fit.k_e == pytest.approx(k, rel=0.02) and fit.rel_se < 0.02
+    ks, per_sample, resolved = [], [], 0
+    for seed in range(200):
+        z, F = press(1e-4, seed, n=3000)
+        fit = gd.level_stiffness(z[:3000], F[:3000], z[3000:], F[3000:])
+        ks.append(fit.k_e)
+        resolved += fit.resolved
+        per_sample.append(-np.polyfit(z, F, 1)[0])
+    assert np.median(ks) == pytest.approx(k, rel=0.03) and resolved >= 190
+    assert np.median(per_sample) < 0.5 * k  # the regression the design used before: attenuated
+    z, F = press(4e-4, 1)
+    fit = gd.level_stiffness(z[:n], F[:n], z[n:], F[n:])
+    assert not fit.resolved and "unresolved" in fit.note and fit.rel_se > 0.2
     with pytest.raises(ValueError, match=">= 5"):
-        gd.contact_stiffness(z[:3], F[:3])
+        gd.level_stiffness(z[:3], F[:3], z[n:], F[n:])
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -123,8 +146,10 @@ def step_run(name, env, design=True, controller=None):
     if env == "foam":
         scene = dataclasses.replace(scene, foam_thickness=twin.FOAM.foam_thickness, contact_solref=twin.FOAM.contact_solref)
         setup = setup.with_geometry(dataclasses.replace(g, surface_layer=scene.foam_thickness))
+    # press_time 0.8: on the foam the designed loop has w_n ~ 8 rad/s, settling 4 / (zeta w_n) ~ 0.7 s; at
+    # 0.6 the steady window began 5.05 % short of F_des (the k_e of the level means, 0.1 % off the twin's)
     p = dataclasses.replace(setup.cfg.task.drag, gain_design=design, approach_time=2.0, descend_time=0.6,
-                            press_time=0.6, hold_time=0.5, drag_time=2.0, F_step=8.0, step_time=1.5,
+                            press_time=0.8, hold_time=0.5, drag_time=2.0, F_step=8.0, step_time=1.5,
                             calibration=CalibrationParams(enabled=False))
     return setup, scene, p, run_one(setup, RunSpec("drag_to_edge", p, PlantParams(scene=scene), controller or {}, 0))
 

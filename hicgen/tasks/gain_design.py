@@ -2,8 +2,8 @@
 follow robot and environment"; docs/gain_design.md). One rule for every robot:
 
 Identification (a short press in position control after the guarded touch): the contact stiffness
-k_e is the least-squares slope of the measured normal force against the measured height of E
-(F = a - k_e z, quasi-static); the payload mass m is the calibrated theta_ft[0]; Lambda_n is the
+k_e is the force difference over the height difference of two static levels' means (F = a - k_e z,
+quasi-static; unresolved under noise: then the configured gains stay); the payload mass m is the calibrated theta_ft[0]; Lambda_n is the
 hand's apparent mass along the surface normal, Lambda_v = (J_v B^-1 J_v^T)^-1 of the whole robot at
 the measured q (ws axes, rotation free), Lambda_n = n^T Lambda_v n.
 
@@ -45,22 +45,34 @@ from hicgen.tasks.phases import NEXT, Guard, Phase, retreat
 
 
 @dataclasses.dataclass(frozen=True)
-class ContactStiffness:
-    k_e: float            # N/m, -dF/dz
-    residual_rms: float   # N, of the straight-line fit
+class LevelStiffness:
+    k_e: float            # N/m, -(F_b - F_a) / (z_b - z_a) of the two levels' means
+    rel_se: float         # its relative standard error (from the spread of z and F in each hold)
+    dz: float             # m, z_b - z_a
+    dF: float             # N, F_b - F_a
     samples: int
-    z_span: float         # m, range of the measured heights fitted
+    resolved: bool        # dz < 0, dF > 0 and rel_se <= max_rel_se
+    note: str
 
 
-def contact_stiffness(z, F) -> ContactStiffness:
-    """Least-squares slope of measured normal force F (N) against measured height z of E (m)."""
-    z, F = np.asarray(z, float), np.asarray(F, float)
-    if z.shape != F.shape or z.size < 5:
-        raise ValueError(f"contact stiffness: need >= 5 paired samples of z and F, got {z.size} and {F.size}")
-    A = np.c_[np.ones_like(z), z - z.mean()]
-    (a, slope), *_ = np.linalg.lstsq(A, F, rcond=None)
-    r = F - A @ np.array([a, slope])
-    return ContactStiffness(float(-slope), float(np.sqrt(np.mean(r * r))), int(z.size), float(np.ptp(z)))
+def level_stiffness(za, Fa, zb, Fb, max_rel_se: float = 0.2) -> LevelStiffness:
+    """k_e from the means of two static levels. A fit through every sample would regress F on a noisy
+    z (encoder noise: 1e-4 rad on the LWR4+'s joints is ~0.1 mm in z, the levels 0.1 mm apart), which
+    biases the slope toward zero and flips its sign; the means' difference has no such bias, and its
+    standard error says whether the press resolved the contact at all."""
+    za, Fa, zb, Fb = (np.asarray(v, float) for v in (za, Fa, zb, Fb))
+    if min(za.size, zb.size) < 5 or za.shape != Fa.shape or zb.shape != Fb.shape:
+        raise ValueError(f"contact stiffness: need >= 5 paired samples of z and F per level, got "
+                         f"{za.size}/{Fa.size} and {zb.size}/{Fb.size}")
+    dz, dF = float(zb.mean() - za.mean()), float(Fb.mean() - Fa.mean())
+    se_dz = float(np.sqrt(za.var(ddof=1) / za.size + zb.var(ddof=1) / zb.size))
+    se_dF = float(np.sqrt(Fa.var(ddof=1) / Fa.size + Fb.var(ddof=1) / Fb.size))
+    k_e = -dF / dz if dz != 0.0 else float("inf")
+    rel = float(np.hypot(se_dz / abs(dz), se_dF / abs(dF))) if dz != 0.0 and dF != 0.0 else float("inf")
+    ok = bool(dz < 0.0 and dF > 0.0 and np.isfinite(k_e) and rel <= max_rel_se)
+    note = ("" if ok else f"press unresolved: dz = {dz * 1e3:+.4f} mm (+/- {se_dz * 1e3:.4f}), dF = {dF:+.3f} N "
+            f"(+/- {se_dF:.3f}), k_e = {k_e:.4g} N/m +/- {100 * rel:.0f} % (> {100 * max_rel_se:.0f} %)")
+    return LevelStiffness(float(k_e), rel, dz, dF, int(za.size + zb.size), ok, note)
 
 
 def apparent_mass(model: pin.Model, frame: str, q, ws_R_b) -> np.ndarray:
@@ -151,8 +163,10 @@ def identification_phases(p, set_params) -> list[Phase]:
     """After the guarded touch, in position control: hold identify_hold (the touch transient dies out),
     then two static levels, each reached by pressing on at identify_speed until the measured force
     exceeds it (identify_force, then level one + identify_rise) and held identify_hold; measured z and
-    force averaged over the second half of each hold; k_e = -slope through both levels (static, so the
-    contact's damping does not bias it). The designed K_f, B_f (z) are set before the force ramp
+    force averaged over the second half of each hold; k_e = -dF/dz between the two levels' means
+    (static, so the contact's damping does not bias it; `level_stiffness`). When the press does not
+    resolve k_e (relative standard error above design_max_rel_se, e.g. under encoder noise) the
+    configured K_f, B_f stay and the result says so. The designed K_f, B_f (z) are set before the force ramp
     (set_params(ctx, **changes)); the measured force is handed on as N_contact."""
     rule = rule_of(p)  # refuses a bad rule when the task is built, not at the touch
     if not (0 < p.identify_force and 0 < p.identify_rise and p.identify_force + p.identify_rise < p.F_des):
@@ -174,10 +188,17 @@ def identification_phases(p, set_params) -> list[Phase]:
 
     def apply(ctx):
         a, b = (np.array(ctx.vars[k]) for k in ("identify_a", "identify_b"))
-        fit = contact_stiffness(np.r_[a[:, 0], b[:, 0]], np.r_[a[:, 1], b[:, 1]])
+        fit = level_stiffness(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p.design_max_rel_se)
         setup, rt = ctx.setup, ctx.rt
         Lambda_v = apparent_mass(setup.model, setup.cfg.frames.end_effector, ctx.m.q, setup.ws.ws_R_b)
         m = float(np.asarray(rt.params["theta_ft"]).reshape(-1)[0])
+        ctx.vars["N_contact"] = ctx.normal_force()
+        if not fit.resolved:  # noise buries the 0.1 mm between the levels: the configured z gains stay
+            K_f, B_f = (float(np.asarray(rt.params[k], float)[2]) for k in ("K_f", "B_f"))
+            ctx.results["gain_design"] = dict(
+                resolved=False, note=fit.note, k_e=fit.k_e, k_e_rel_se=fit.rel_se, m=m, Lambda_n=float(Lambda_v[2, 2]),
+                K_f=K_f, B_f=B_f, ft_cutoff_hz_used=float(np.asarray(rt.params["ft_cutoff_hz"]).reshape(-1)[0]))
+            return
         d = design(fit.k_e, m, float(Lambda_v[2, 2]), ctx.dt, rule)
         K_f, B_f = np.array(rt.params["K_f"], float), np.array(rt.params["B_f"], float)
         K_f[2], B_f[2] = d.K_f, d.B_f
@@ -186,9 +207,8 @@ def identification_phases(p, set_params) -> list[Phase]:
             changes["ft_cutoff_hz"] = [d.ft_cutoff_hz]
         set_params(ctx, **changes)
         c = np.asarray(rt.params["c"], float)
-        ctx.vars["N_contact"] = ctx.normal_force()
         ctx.results["gain_design"] = dict(
-            dataclasses.asdict(d), k_e_residual_rms=fit.residual_rms, k_e_samples=fit.samples, k_e_z_span=fit.z_span,
+            dataclasses.asdict(d), resolved=True, k_e_rel_se=fit.rel_se, k_e_samples=fit.samples, k_e_dz=fit.dz,
             levels_N=[float(a[:, 1].mean()), float(b[:, 1].mean())], Lambda_v=Lambda_v, c=c,
             c_Lambda=[float(np.linalg.eigvalsh(Lambda_v[:2, :2]).max() * c[:2].max()), float(Lambda_v[2, 2] * c[2])],
             ft_cutoff_hz_used=float(np.asarray(rt.params["ft_cutoff_hz"]).reshape(-1)[0]))

@@ -91,6 +91,7 @@ class ContactTaskParams:
     identify_force: float = 1.5       # N, the first static level of the identification press
     identify_rise: float = 1.5        # N, force between its two levels
     identify_speed: float = 0.002     # m/s, reference speed of the press to each level (position control)
+    design_max_rel_se: float = 0.2    # k_e unresolved above this relative standard error: configured K_f, B_f kept
     step_time: float = 1.5           # s, each half of the step
     calibration: CalibrationParams = CalibrationParams()
     gates: GateLimits = GateLimits()
