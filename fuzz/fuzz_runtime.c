@@ -199,7 +199,9 @@ static int check_output(rig_t *g, const double tau[NJ], uint32_t st, int was_ste
 
 /* ------------------------------------------------------------------ timing per input class */
 enum { CLASS_NOMINAL, CLASS_NOISY, CLASS_SPECIAL, CLASS_DENORMAL, NCLASS };
+#ifndef FUZZ_LIBFUZZER /* printed by the standalone driver only */
 static const char *class_name[NCLASS] = {"nominal", "noisy", "special", "denormal"};
+#endif
 static double tsum[NCLASS], tmax[NCLASS];
 static long tcount[NCLASS];
 

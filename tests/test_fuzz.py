@@ -47,3 +47,16 @@ def test_the_harness_catches_a_broken_runtime(name, tmp_path):
     exe = fuzz.build("lwr4plus", "plain", tmp_path / "bin", gen_root=tmp_path)
     proc = subprocess.run([str(exe), "100000", "1"], capture_output=True, text=True)
     assert proc.returncode == 1 and f"VIOLATION {claim}" in proc.stderr, proc.stderr[:500]
+
+
+def test_the_libfuzzer_build_compiles_and_runs(tmp_path):
+    """`make fuzz` builds a libFuzzer variant with clang (-Werror): it once did not compile (a variable
+    only its standalone driver uses) and `make fuzz` died after the sanitizer runs. Where clang is
+    missing `make fuzz` says it skips the variant, so this test needs clang to mean anything."""
+    if not shutil.which("clang"):
+        pytest.skip("clang not installed: make fuzz skips the libFuzzer variant too")
+    exe = fuzz.build(SHIPPED[0], "libfuzzer", tmp_path)
+    proc = subprocess.run([str(exe), "-runs=3000", "-max_len=4096", "-seed=1"], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "Done 3000 runs" in proc.stderr, proc.stderr[-2000:]
