@@ -10,13 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hicgen.tasks import contact
+from hicgen.tasks import contact, contact_task
 from hicgen.tasks.blocks import FORCE_Z, Circle, Hic, Line, PathMove, Press
-from hicgen.tasks.gates import contact_task_gates
-from hicgen.tasks.guards import fault_new
-from hicgen.tasks.hardening import harden
 from hicgen.tasks.params import WipeParams
-from hicgen.tasks.phases import Phase, Task, hold
+from hicgen.tasks.phases import Phase, Task
 
 
 def path_phases(p: WipeParams, geometry) -> list[Phase]:
@@ -34,17 +31,5 @@ def path_phases(p: WipeParams, geometry) -> list[Phase]:
 
 
 def build(setup, p: WipeParams, rt_params: dict, rng: np.random.Generator, dt: float) -> tuple[Task, np.ndarray]:
-    contact.check(p, rt_params)
-    g = setup.geometry
-    q0 = contact.start_pose(setup, p, rng)
-    phases = contact.calibration_phases(setup, p, q0, rng, dt) if p.calibration.enabled else []
-    z_s = g.object_top_z
-    q_from = phases[-1].reference.q_target if phases else q0  # where the approach starts
-    phases += contact.approach_phases(setup, p, np.r_[g.object_xy_ws, z_s + p.hover], q0, rng, q_from)
-    phases += [contact.retare_phase(p)] + contact.touch_phases(p, z_s) + contact.press_phases(p)
-    phases = harden(phases + path_phases(p, g) + contact.leave_phases(p, rt_params), p)
-    reactions = contact.reactions(p)
-    tags = frozenset().union(*(ph.tags for ph in phases), *(ph.tags for r in reactions.values() for ph in r))
-    gates = contact_task_gates(p, tags, "wipe", p.calibration.enabled, bool(setup.cfg.null_space.position_frame))
-    return Task("wipe", tuple(phases), gates, reactions, always=(fault_new(hold("controller_fault")),),
-                vars={"attitude": g.attitude(), "surface": "object"}), q0
+    q0, phases = contact_task.begin(setup, p, rt_params, rng, dt)
+    return contact_task.finish("wipe", setup, p, phases + path_phases(p, setup.geometry), rt_params, "wipe"), q0
