@@ -93,7 +93,7 @@ void lwr4plus_default_params(lwr4plus_params *p) {
   p->D[0] = 50.0;
   p->D[1] = 50.0;
   p->D[2] = 50.0;
-  p->D[3] = 50.0;
+  p->D[3] = 80.0;
   p->D[4] = 50.0;
   p->D[5] = 50.0;
   p->c[0] = 1.0;
@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "f992352cdc6df409b5b41361b36b8eec"; }
+const char *lwr4plus_build_id(void) { return "4c72c14ceec3d9d26e4e46577c0ccc35"; }
