@@ -180,3 +180,34 @@ def test_the_step_check_fails_the_seed_gains_on_the_pad():
     resp = step_response(o.view.log, {"phases": rec}, "step up", p.F_step, p.F_des)
     assert resp["overshoot_pct"] > overshoot_pct(p.design_zeta - 0.1)
     assert not o.gates["force_error_max_pct"]["pass"]
+
+
+def test_the_identification_press_guards_ignore_one_noisy_sample():
+    """The two identification levels are reached on the mean of touch_samples readings, as the touch:
+    under encoder noise a single spike ended 'identify press a' 1 ms after it began, so both levels
+    were ~0.1 N apart and k_e unresolved. A sustained force fires within touch_samples."""
+    from hicgen.tasks.params import DragToEdgeParams
+
+    p = DragToEdgeParams(gain_design=True)
+    press = next(ph for ph in gd.identification_phases(p, None) if ph.name == "identify press a")
+    (guard,) = press.guards
+
+    class Ctx:
+        N = 0.0
+
+        def normal_force(self):
+            return self.N
+
+    def first_fire(forces):
+        ctx = Ctx()
+        pred = guard.make(ctx)
+        for k, n in enumerate(forces):
+            ctx.N = n
+            if pred(k * 1e-3, None, ctx):
+                return k
+        return None
+
+    spike = [0.8] * 20 + [p.identify_force + 1.5] + [0.8] * 20
+    assert first_fire(spike) is None
+    held = [0.8] * 20 + [p.identify_force + 0.2] * 10
+    assert first_fire(held) == 20 + p.touch_samples - 1

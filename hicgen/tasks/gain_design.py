@@ -35,6 +35,7 @@ clipped, and the normal force sagged to 2.9 N in the drag)."""
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 
 import numpy as np
@@ -174,8 +175,15 @@ def identification_phases(p, set_params) -> list[Phase]:
                          f"be positive and below F_des = {p.F_des} N")
     travel, T = p.touch_overtravel, p.identify_hold
 
-    def above(level):
-        return lambda ctx: (lambda t, m, c, N=float(level(ctx)): c.normal_force() > N)
+    def above(level):  # the mean of touch_samples readings, as the touch guard (one noisy sample does not fire)
+        def make(ctx):
+            N, last = float(level(ctx)), collections.deque(maxlen=max(1, p.touch_samples))
+
+            def fire(t, m, c):
+                last.append(c.normal_force())
+                return len(last) == last.maxlen and sum(last) > N * last.maxlen
+            return fire
+        return make
 
     def collect(key):
         def tick(t, m, ctx):
