@@ -29,6 +29,14 @@ def check(p: ContactTaskParams, rt_params: dict) -> None:
                          f"1/s_rate = {s_ramp_time(rt_params)} s")
     if p.touch_force >= p.F_des or p.N_light >= p.F_des:
         raise ValueError("task params touch_force and N_light (N) must be below F_des")
+    if not 0.0 <= p.ft_damping <= 1.0:
+        raise ValueError(f"task param ft_damping = {p.ft_damping} must be in [0, 1] (a fraction of B_f)")
+    if not (p.q_noise_high > 0 and p.velocity_cutoff_contact_hz > 0):
+        raise ValueError(f"task params q_noise_high = {p.q_noise_high} rad and velocity_cutoff_contact_hz = "
+                         f"{p.velocity_cutoff_contact_hz} Hz must be > 0")
+    if not p.ft_damping_cutoff_hz > 0 or not p.k_e_nominal >= 0:
+        raise ValueError(f"task params ft_damping_cutoff_hz = {p.ft_damping_cutoff_hz} Hz must be > 0 and "
+                         f"k_e_nominal = {p.k_e_nominal} N/m >= 0")
     for name in ("F_des", "touch_speed", "touch_clearance", "touch_overtravel", "hover", "retare_time"):
         if not getattr(p, name) > 0:
             raise ValueError(f"task param {name} must be > 0, got {getattr(p, name)}")

@@ -26,8 +26,8 @@ KEY = "F_trim"  # ctx.vars: the trim I (N, along the pressing direction)
 
 @dataclasses.dataclass(frozen=True)
 class Trimmed:
-    """A normal-force block (Press, PressRamp) plus the trim: N_cmd = N_ref + I; writes N_ref to
-    ctx.vars for the integrator."""
+    """A normal-force block (Press, PressRamp) plus the trim: N_cmd = N_ref + I (minus the force-rate
+    lead of hicgen.tasks.ft_damping when it is on); writes N_ref to ctx.vars for the integrator."""
 
     force: object
 
@@ -38,7 +38,7 @@ class Trimmed:
         def tick(t):
             n_ref = -f(t)
             v["N_ref"] = n_ref
-            return -(n_ref + v[KEY])
+            return -(n_ref + v[KEY] - v.get("N_lead", 0.0))  # N_lead: hicgen.tasks.ft_damping
         return tick
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from hicgen.tasks import bias_drift, force_trim
+from hicgen.tasks import bias_drift, force_trim, ft_damping
 from hicgen.tasks.contact import set_params
 
 KEY = "F_contact_max"  # ctx.vars: the reflex threshold last set (N)
@@ -52,7 +52,7 @@ def harden(phases: list, p) -> list:
     out, after = [], False
     for ph in phases:
         if ph.name == "retare":
-            out.append(bias_drift.retare_phase(p, p.drift_sigmas))
+            out.append(ft_damping.probe(bias_drift.retare_phase(p, p.drift_sigmas)))
             after = True
             continue
         if after:
@@ -61,5 +61,6 @@ def harden(phases: list, p) -> list:
             ph = bias_drift.follows(ph)
             ph = dataclasses.replace(ph, on_tick=ph.on_tick + (reflex_follow(p),))
             ph = force_trim.trim(ph, p.force_trim_rate, p.force_trim_max * p.F_des, p.contact_lost_fraction * p.F_des)
+            ph = ft_damping.damp(ph, p)
         out.append(ph)
     return out

@@ -65,6 +65,11 @@ class ContactTaskParams:
     drift_sigmas: float = 3.0        # a re-tare slope beyond this many standard errors is a drift, followed
     force_trim_rate: float = 6.0     # 1/s, integral trim of the normal force (hicgen.tasks.force_trim)
     force_trim_max: float = 0.8      # x F_des, largest trim
+    ft_damping: float = 1.0          # fraction of the force loop's z damping taken from the F/T force rate (hicgen.tasks.ft_damping)
+    ft_damping_cutoff_hz: float = 20.0   # Hz, the force-rate filter
+    k_e_nominal: float = 0.0         # N/m, the contact stiffness the configured K_f, B_f assume (when k_e is not identified; 0: none)
+    q_noise_high: float = 5e-5       # rad, encoder noise (measured at the re-tare) above which, in contact, ...
+    velocity_cutoff_contact_hz: float = 30.0  # Hz, ... the runtime's velocity observer runs at this cut-off
     force_reflex_factor: float = 1.25    # x the largest set force: the runtime's F_contact_max from the touch on
     contact_lost_fraction: float = 0.3   # measured force under this fraction of F_des ...
     contact_lost_time: float = 0.02      # s, ... for this long: contact lost
