@@ -211,3 +211,32 @@ def test_the_identification_press_guards_ignore_one_noisy_sample():
     assert first_fire(spike) is None
     held = [0.8] * 20 + [p.identify_force + 0.2] * 10
     assert first_fire(held) == 20 + p.touch_samples - 1
+
+
+def test_an_identification_cut_short_keeps_the_gains_instead_of_raising():
+    """A fault's reaction can end 'identify hold b' before it collected a sample (a Panda campaign run at
+    1.9e-4 rad: KeyError 'identify_b', an exception the campaign counts as UNSAFE). The design then
+    keeps the configured gains and says why; the second level's guard never fires on a missing level."""
+    from hicgen.tasks.params import DragToEdgeParams
+
+    phases = gd.identification_phases(DragToEdgeParams(gain_design=True), None)
+    hold_b = next(ph for ph in phases if ph.name == "identify hold b")
+    press_b = next(ph for ph in phases if ph.name == "identify press b")
+
+    class Ctx:
+        def __init__(self):
+            self.vars, self.results, self.setup, self.rt = {"identify_a": [(0.003, 1.5)] * 50}, {}, None, None
+
+        def normal_force(self):
+            return 9.0
+
+    ctx = Ctx()
+    for hook in hold_b.on_exit:
+        hook(ctx)
+    d = ctx.results["gain_design"]
+    assert d["resolved"] is False and "cut short" in d["note"] and ctx.vars["N_contact"] == 9.0
+    empty = Ctx()
+    empty.vars = {}
+    (guard,) = press_b.guards
+    pred = guard.make(empty)
+    assert not any(pred(k * 1e-3, None, empty) for k in range(10))

@@ -233,6 +233,9 @@ def print_summary(summary: dict, out: Path = Path("out/demo"), file=sys.stdout) 
     if designs:  # the force-loop design at the touch (hicgen.tasks.gain_design), per run
         p("\ngain design at the touch: k_e (N/m), m (kg), Lambda_n (kg) -> w_n (rad/s, bound), zeta, K_f, B_f, F/T cut-off")
         for label, d in designs:
+            if not d.get("resolved", True):
+                p(f"  {label:14s} not designed: {d.get('note', 'identification unresolved')} (configured gains kept)")
+                continue
             cut = d["ft_cutoff_hz_used"] or "off"
             p(f"  {label:14s} k_e {d['k_e']:8.0f}  m {d['m']:.3f}  Lambda_n {d['Lambda_n']:5.2f} -> w_n {d['omega_n']:5.1f} "
               f"({d['binding']}), zeta {d['zeta']:.2f}, K_f {d['K_f']:.4f}, B_f {d['B_f']:.1f}, cut-off {cut}")

@@ -191,13 +191,18 @@ def identification_phases(p, set_params) -> list[Phase]:
                 ctx.vars.setdefault(key, []).append((float(ctx.d.x[2]), ctx.normal_force()))
         return tick
 
-    def level(key):
-        return lambda ctx: float(np.mean(np.array(ctx.vars[key])[:, 1]))
+    def level(key):  # nan when its hold was cut short (then no force exceeds it: the press times out)
+        return lambda ctx: float(np.mean(np.array(ctx.vars[key])[:, 1])) if len(ctx.vars.get(key, ())) else float("nan")
 
     def apply(ctx):
-        a, b = (np.array(ctx.vars[k]) for k in ("identify_a", "identify_b"))
-        fit = level_stiffness(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p.design_max_rel_se)
+        a, b = (np.array(ctx.vars.get(k, []), float).reshape(-1, 2) for k in ("identify_a", "identify_b"))
         setup, rt = ctx.setup, ctx.rt
+        if min(len(a), len(b)) < 5:  # a hold cut short (a fault's reaction ended it): nothing to design on
+            ctx.vars["N_contact"] = ctx.normal_force()
+            ctx.results["gain_design"] = dict(resolved=False, note=f"identification cut short: {len(a)} and {len(b)} "
+                                              "samples of the two levels", k_e=float("nan"))
+            return
+        fit = level_stiffness(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p.design_max_rel_se)
         Lambda_v = apparent_mass(setup.model, setup.cfg.frames.end_effector, ctx.m.q, setup.ws.ws_R_b)
         m = float(np.asarray(rt.params["theta_ft"]).reshape(-1)[0])
         ctx.vars["N_contact"] = ctx.normal_force()
