@@ -5,6 +5,8 @@ against their limits), object.png (object vs table edge). Titles name the task, 
 
 from __future__ import annotations
 
+import textwrap
+
 from pathlib import Path
 
 import matplotlib
@@ -95,7 +97,8 @@ def force_plot(d, meta, path: Path) -> str:
     ax.set(xlim=(t0, t[-1]), ylim=(-0.5, max(damage, float(np.nanmax(F_true))) * 1.45))
     _phases(ax, spans, t0, t[-1], label=True)
     ax.legend(fontsize=7.5, loc="upper center", ncol=2, framealpha=0.95)
-    ax.set_title(_title(meta, "Normal force"), fontsize=10, pad=28)
+    lines = textwrap.wrap(_title(meta, "Normal force"), 130)  # a campaign run's title names its draws
+    ax.set_title("\n".join(lines), fontsize=10, pad=28 + 12 * (len(lines) - 1))
     touch = [s for s in spans if s[0] in ("touch", "press ramp")]
     if touch:
         z0, z1 = touch[0][1] - 0.3, touch[-1][2]
