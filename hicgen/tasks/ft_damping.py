@@ -2,7 +2,7 @@
 
 On the force-controlled normal axis the HIC law damps with the arm's velocity (docs/law.md, outer
 loop: a = K_f (N - N_cmd) - B_f z', z up, N the pressing force), and z' comes from the joint encoders
-through the runtime's alpha-beta observer (noise gain ~114 /s at 60 Hz). At 1e-4 rad of encoder
+through the runtime's alpha-beta observer (noise gain ~114 /s at 60 Hz). At 7e-5 rad of encoder
 noise B_f z' is 1.5 Nm of torque noise per sample on the LWR4+'s shoulder, and the stiff contact
 (hand on pad ~8 Hz) turns it into 0.2-0.6 N of true force noise: the reflex trips, the force gate
 fails (docs/campaign.md). On a contact of stiffness k_e the sensor measures the same velocity far more
@@ -26,12 +26,12 @@ filter's noise gain over k_e, and f = ft_damping sigma_enc^2 / (sigma_enc^2 + si
 encoders give f = 0 (the law as it is); at 1e-4 rad f ~ 1; at 5x the F/T noise and clean encoders
 f ~ 0 (the force rate would be the noisier one).
 
-The impedance's D x' on the tangential axes and the attitude still differentiates the encoders: above
-1.3e-4 rad of noise it moves the dragged hand past the compliance gate. So the re-tare
-hold (the arm at rest in the air) also measures the encoder noise per joint (`probe`), and when its largest joint exceeds q_noise_high the force-controlled phases run the
+The impedance's D x' on the tangential axes and the attitude still differentiates the encoders:
+above 1.3e-4 rad of noise it moved the dragged hand past the compliance gate. So when the largest
+joint noise the re-tare measured (`probe`) exceeds q_noise_high, the force-controlled phases run the
 runtime's velocity observer at velocity_cutoff_contact_hz (30 Hz: noise gain 40 /s instead of 114 /s
 at 60 Hz) and give it back on leaving. Only then: at 30 Hz everywhere, 1-2 samples of extra latency
-made 9 of 20 campaign runs unstable; a noisy arm with latency too becomes a safe stop (docs/campaign.md)."""
+made 9 of 20 campaign runs unstable (the mixed runs that combine noise and latency: none unsafe)."""
 
 from __future__ import annotations
 
