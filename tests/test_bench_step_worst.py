@@ -58,3 +58,13 @@ def test_each_class_runs_the_path_its_label_names(measured, label, reaction, fau
 def test_glitches_are_ridden_through_and_the_ratio_is_to_the_nominal(measured):
     assert "Q_SAMPLE_REJECTED" in _find(measured, "joint glitches")["status_bits"]
     assert _find(measured, "nominal")["ratio_to_nominal"] == 1.0
+    # the line above holds by construction for the baseline itself; what can break is the denominator
+    # and the worst-case pick the README quotes: every ratio is its median over the nominal's, and
+    # "_worst" is the class with the largest median
+    nominal = _find(measured, "nominal")["median_ns"]
+    classes = {k: v for k, v in measured.items() if k != "_worst"}
+    for label, st in classes.items():
+        assert st["ratio_to_nominal"] == pytest.approx(st["median_ns"] / nominal), label
+    worst = max(classes, key=lambda k: classes[k]["median_ns"])
+    assert measured["_worst"]["case"] == worst
+    assert measured["_worst"]["ratio_to_nominal"] == max(st["ratio_to_nominal"] for st in classes.values()) >= 1.0
