@@ -35,7 +35,8 @@ def failed(o):
 def test_the_noise_gain_is_the_alpha_beta_observers(f_hz):
     """The runtime's observer (templates/runtime.c.j2 observe_q) on white noise: its velocity's std over
     the noise's is the formula's (60 Hz: ~114 /s, the figure docs/campaign.md quotes)."""
-    dt, th = 1e-3, math.exp(-2 * math.pi * f_hz * 1e-3)
+    dt = 1e-3
+    th = math.exp(-2 * math.pi * f_hz * dt)  # written out here as runtime.c.j2 has it, not taken from ab_gains
     g, h = 1 - th * th, (1 - th) ** 2
     y = np.random.default_rng(0).normal(0.0, 1.0, 200_000)
     x = v = 0.0
@@ -75,3 +76,13 @@ def test_a_noisy_ft_with_clean_encoders_keeps_the_encoders_damping(setup):
     o = run_one(setup, RunSpec(params=QUICK, plant=PlantParams(perturbations=(FTNoiseScale(5.0, seed=1),))))
     d = o.result.results["ft_damping"]
     assert d["fraction"] < 0.05 and d["velocity_cutoff_hz_in_contact"] == 60.0
+
+
+@pytest.mark.parametrize("field, value", [("ft_damping", 1.5), ("ft_damping", -0.1), ("ft_damping_cutoff_hz", 0.0),
+                                          ("k_e_nominal", -1.0), ("q_noise_high", 0.0),
+                                          ("velocity_cutoff_contact_hz", -30.0)])
+def test_an_out_of_range_damping_param_is_refused_by_name(setup, field, value):
+    from hicgen.tasks import contact
+
+    with pytest.raises(ValueError, match=field):
+        contact.check(dataclasses.replace(QUICK, **{field: value}), setup.params)

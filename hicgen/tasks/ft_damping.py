@@ -62,11 +62,16 @@ NOISE = "q_noise"  # ctx.vars: the encoder noise the re-tare hold measured (rad,
 FT_NOISE = "N_noise"  # ctx.vars: the measured normal force's noise there (N)
 
 
-def ab_velocity_noise_gain(f_hz: float, dt: float) -> float:
-    """sigma(velocity estimate) / sigma(white measurement noise) of the critically damped alpha-beta
-    filter with both poles at exp(-2 pi f dt) (the runtime's observer), in 1/s."""
+def ab_gains(f_hz: float, dt: float) -> tuple[float, float]:
+    """(g, h) of the critically damped alpha-beta filter with both poles at exp(-2 pi f dt), the
+    runtime's observer (templates/runtime.c.j2, derive)."""
     th = math.exp(-2.0 * math.pi * f_hz * dt)
-    g, h = 1.0 - th * th, (1.0 - th) ** 2
+    return 1.0 - th * th, (1.0 - th) ** 2
+
+
+def ab_velocity_noise_gain(f_hz: float, dt: float) -> float:
+    """sigma(velocity estimate) / sigma(white measurement noise) of that filter, in 1/s."""
+    g, h = ab_gains(f_hz, dt)
     return math.sqrt(2.0 * h * h / (g * (4.0 - 2.0 * g - h))) / dt
 
 
@@ -122,10 +127,10 @@ def _enter(p):
                       if k_e else float("inf"))
             f = p.ft_damping * (sig_enc ** 2 / (sig_enc ** 2 + sig_ft ** 2) if sig_enc > 0 else 0.0)
             on = f >= 0.01 and k_e is not None and K_f > 0  # under 1 %: the law as it is
-            th = math.exp(-2.0 * math.pi * p.ft_damping_cutoff_hz * ctx.dt)
+            g, h = ab_gains(p.ft_damping_cutoff_hz, ctx.dt)
             st = v[STATE] = dict(on=on, f=f, B_f=B_f, k_e=k_e, source=source, n=None, nd=0.0, cut=cut, slow=slow,
                                  gain=f * B_f[2] / (K_f * k_e) if on else 0.0,
-                                 g=1.0 - th * th, h=(1.0 - th) ** 2)
+                                 g=g, h=h)
             ctx.results["ft_damping"] = dict(on=on, fraction=f if on else 0.0, k_e=k_e, k_e_source=source,
                                              velocity_noise_encoders=sig_enc, velocity_noise_force_rate=sig_ft,
                                              cutoff_hz=p.ft_damping_cutoff_hz, lead_gain_s=st["gain"],
