@@ -76,7 +76,9 @@ def test_replay_writes_a_video_of_the_run(tmp_path, suffix):
         print(json.dumps(r))
     """
     r = run_offscreen(code)
-    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+    from hicgen.sim.replay import _bundled_ffmpeg
+
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None and _bundled_ffmpeg() is None:
         assert "ffmpeg" in r["error"]  # says what is missing instead of failing obscurely
         return
     assert r["frames"] == 18 and video.stat().st_size > 1000  # 0.6 s at 30 fps
