@@ -22,7 +22,7 @@ EQUATIONS = {
     "Jdot_A_qdot": r"\dot J_A\dot q = \mathrm{blkdiag}(0, -T^{-1}\dot T T^{-1})\,{}^{ws}J_E\dot q + \mathrm{blkdiag}(I, T^{-1})\,{}^{ws}(\dot J_E \dot q)",
     "a_cmd": r"a_{pos} = \ddot x_d + D(\dot x_d - \dot x) + K e - c\,{}^{ws}F,\ a_{F} = -B_f \dot x + K_f (F_{des} - {}^{ws}F),\ a = (1-s) a_{pos} + s\,a_F \text{ on } x,y,z",
     "gamma_0": r"\gamma_0 = B\,(K_{null}(q_{null} - q) - D_{null}\dot q) \text{ (posture) or } J_{im}^T (K_p e_{im} - K_d J_{im}\dot q) \text{ (elbow)}",
-    "Lambda_A": r"\Lambda_A = \Lambda_S A^{-1},\ \Lambda_S^{-1} = J_S B^{-1} J_S^T + \mu I,\ \mu = 0 \text{ or } \mu_{fallback} \text{ if } \min d_{LDL} < \text{pivot\_min}",
+    "Lambda_A": r"\Lambda_A = \Lambda_S A^{-1},\ \Lambda_S^{-1} = J_S B^{-1} J_S^T + E,\ E = \mathrm{diag}(d - d_{raw}),\ d_j = \max(d_{raw,j}, \mu_{fallback}) \text{ if } d_{raw,j} < \text{pivot\_min}",
     "null_projector": r"I - J_S^T \bar J_S^T,\ \bar J_S = B^{-1} J_S^T \Lambda_S",
     "tau": r"\tau = C\dot q\,[+G] + J_S^T(\Lambda_A (a - \dot J_A \dot q) + w_S) + (I - J_S^T \bar J_S^T)\gamma_0",
 }

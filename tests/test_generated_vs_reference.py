@@ -22,7 +22,8 @@ def ref(robot, ctrl):
 
 
 def random_hic_inputs(model, rng, cos_theta=None, null_task="elbow"):
-    """Random law inputs; pivot_bound either tiny (the exact law) or huge (the damped law everywhere)."""
+    """Random law inputs; pivot_bound either tiny (the exact law) or huge (every pivot under it: those under
+    mu_fallback are raised, the damped law)."""
     n = model.nv
     kw = dict(
         q=random_q(model, rng), qd=rng.normal(0, 1.0, n), w_S=rng.normal(0, 10.0, 6),
@@ -30,7 +31,7 @@ def random_hic_inputs(model, rng, cos_theta=None, null_task="elbow"):
         xdd_des=rng.normal(0, 1.0, 6), F_des=rng.normal(0, 10.0, 3), s=rng.uniform(0, 1, 3),
         K=rng.uniform(0, 2000, 6), D=rng.uniform(0, 100, 6), c=rng.uniform(0, 2, 3), K_f=rng.uniform(0, 5, 3),
         B_f=rng.uniform(0, 60, 3), **null_inputs(null_task, n, rng),
-        pivot_bound=float(rng.choice([1e-12, 1e-12, 1e3])), mu_fallback=float(rng.uniform(1e-6, 1e-2)),
+        pivot_bound=float(rng.choice([1e-12, 1e-12, 1e3])), mu_fallback=float(10.0 ** rng.uniform(-6.0, 0.5)),
         cos_min=float(rng.uniform(0.01, 0.2)),
     )
     if cos_theta is not None:  # put the Euler guard right at its bound: active or just inactive
@@ -152,3 +153,27 @@ def test_gravity_in_law_variant_equals_reference(cfg, model, tmp_path):
         zero = np.zeros(model.nv)
         a_kw = dict(q=q, qd=qd, q_d=q, qd_d=zero, qdd_d=zero, K_p=zero, K_d=zero)
         assert rel_err(ctrl_g.law.approach_tau(**a_kw)["tau"], ref_g.approach_tau(**a_kw)) < TOL
+
+
+def test_the_damped_law_equals_the_reference_into_a_singularity(shipped):
+    """Every shipped robot, the config's pivot_min and mu_fallback, from q_home into the stretched arm
+    (q = 0: J_S loses rank, the exact law divides by a zero pivot): the generated law stays finite,
+    raises the short pivots (pivot_min < pivot_bound is seen) and equals the reference's contract."""
+    robot, ctrl = shipped
+    ref = ReferenceLaw(robot, gravity_in_law=ctrl.manifest["gravity_in_law"])
+    params = ctrl.config_params()
+    rng = np.random.default_rng(7)
+    n, damped, worst = robot.n, 0, 0.0
+    for k in range(13):
+        t = 1.0 - (0.5 ** k if k < 12 else 0.0)      # ... geometric approach, then q = 0 exactly
+        q = (1.0 - t) * np.asarray(robot.q_home)
+        kw = random_hic_inputs(robot.model, rng, null_task=robot.cfg.null_space.task)
+        kw.update(q=q, pivot_bound=params["pivot_min"][0], mu_fallback=params["mu_fallback"][0])
+        out, exp = ctrl.law.hic_tau(**kw), ref.hic_tau(**kw)
+        assert np.all(np.isfinite(out["tau"])), (k, out["tau"])
+        if out["pivot_min"] < kw["pivot_bound"]:
+            damped += 1
+            assert exp["pivot_min"] < kw["pivot_bound"]
+        worst = max(worst, rel_err(out["tau"], exp["tau"]))
+    print(f"\n{ctrl.manifest['robot']}: damped states {damped} of 13, worst relative error {worst:.1e}")
+    assert damped >= 1 and worst < 1e-6

@@ -9,7 +9,7 @@ import pytest
 
 from hicgen.symbolic.euler import branchless_max, wrap
 from hicgen.symbolic.hic_law import joint_space_factor, lambda_S_factor, tip_first
-from hicgen.symbolic.linalg import ldl_forward, ldl_solve, min_of, reciprocal
+from hicgen.symbolic.linalg import ldl_forward, ldl_raised, ldl_solve, min_of, reciprocal
 
 x, y = ca.SX.sym("x"), ca.SX.sym("y")
 
@@ -63,7 +63,7 @@ def test_tip_first_factor_solves_B(n):
     v_num = rng.normal(size=n)
     B, J, v = ca.SX.sym("B", n, n), ca.SX.sym("J", 6, n), ca.SX.sym("v", n)
     L, d = joint_space_factor(B)
-    Y, W, L6, d6 = lambda_S_factor(J, (L, d), 0.0)
+    Y, W, _, _ = lambda_S_factor(J, (L, d))
     Binv_v = tip_first(ldl_solve(L, d, tip_first(v)))
     JBinv_v = W.T @ ldl_forward(L, tip_first(v))
     f = ca.Function("f", [B, J, v], [Binv_v, Y.T @ W, JBinv_v])
@@ -74,3 +74,37 @@ def test_tip_first_factor_solves_B(n):
     assert np.allclose(got[2].ravel(), J_num @ Binv @ v_num, rtol=1e-12, atol=1e-14)
     # the elimination order is the reversal: the first pivot is B's last diagonal entry
     assert float(ca.Function("d0", [B], [d[0]])(B_num)) == B_num[n - 1, n - 1]
+
+
+def test_raised_ldl_factors_the_matrix_plus_a_diagonal_on_its_short_pivots_only():
+    """ldl_raised (the law's damping, docs/law.md): L D L^T = M + diag(D - D_raw), D_raw >= bound kept,
+    short ones raised to at least the value (negative and NaN ones set to it), against the reference's numpy
+    version."""
+    from hicgen.reference import ldlt_raised
+    rng = np.random.default_rng(3)
+    M_sym, bound, value = ca.SX.sym("M", 6, 6), ca.SX.sym("b"), ca.SX.sym("v")
+    L, d, d_raw = ldl_raised(M_sym, bound, value)
+    f = ca.Function("f", [M_sym, bound, value], [ca.vertcat(*[ca.horzcat(*[L[i][j] if i > j else float(i == j)
+                                                                          for j in range(6)]) for i in range(6)]),
+                                                  ca.vertcat(*d), ca.vertcat(*d_raw)])
+    raised_seen = 0
+    for k in range(40):
+        U = rng.normal(size=(6, 6))
+        s = np.exp(rng.uniform(-9, 1, 6)) if k % 2 else np.r_[np.ones(5), 0.0]  # ill-conditioned or singular
+        M = U @ np.diag(s) @ U.T
+        b, v = 10.0 ** rng.uniform(-8, -2), 10.0 ** rng.uniform(-4, -1)
+        L_n, D_n, D_raw_n = (np.array(o) for o in f(M, b, v))
+        D_n, D_raw_n = D_n.ravel(), D_raw_n.ravel()
+        L_r, D_r, D_raw_r = ldlt_raised(M, b, v)
+        assert np.allclose(L_n, L_r, rtol=1e-9, atol=1e-9) and np.allclose(D_n, D_r, rtol=1e-9, atol=1e-15)
+        short = ~(D_raw_n >= b)
+        assert np.array_equal(short, ~(D_raw_r >= b))
+        assert np.array_equal(D_n[short], np.maximum(D_raw_n[short], v)) and np.array_equal(D_n[~short], D_raw_n[~short])
+        E = D_n - D_raw_n
+        assert np.all(E[~short] == 0.0) and np.all(E >= 0.0)
+        assert np.allclose(L_n @ np.diag(D_n) @ L_n.T, M + np.diag(E), rtol=0, atol=1e-12 * max(1.0, np.abs(M).max()))
+        raised_seen += int(np.any(E > 0))
+    assert raised_seen >= 10  # the property is tested where the damping acts, not only on exact factorizations
+    # NaN pivots are replaced (a NaN input then shows in L, where the runtime sees it), never kept
+    _, D_nan, _ = (np.array(o) for o in f(np.full((6, 6), np.nan), 1e-6, 1e-3))
+    assert np.all(D_nan.ravel() == 1e-3)

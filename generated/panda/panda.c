@@ -56,7 +56,7 @@ typedef struct {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[228];
+  casadi_real w[219];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -674,19 +674,19 @@ const char *panda_param_info(int i, size_t *offset, int *size, const double **lo
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (panda_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 228)
+      sz_iw > 1 || sz_w > 219)
     return HICGEN_WORK_SIZE;
   if (panda_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 228)
+      sz_iw > 1 || sz_w > 219)
     return HICGEN_WORK_SIZE;
   if (panda_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 228)
+      sz_iw > 1 || sz_w > 219)
     return HICGEN_WORK_SIZE;
   if (panda_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 228)
+      sz_iw > 1 || sz_w > 219)
     return HICGEN_WORK_SIZE;
   if (panda_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 228)
+      sz_iw > 1 || sz_w > 219)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "d0d54c7c40df4211e5fd10ed6bf55d03"; }
+const char *panda_build_id(void) { return "94b436bfc7a806ff07321f986ab8a764"; }

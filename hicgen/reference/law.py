@@ -12,7 +12,7 @@ import pinocchio as pin
 from hicgen.robot import Robot
 from hicgen.reference.euler import T, T_dot, T_inv, c_bar, wrap, zyx_from_R
 from hicgen.reference.ft_sensor import H_of_g, skew
-from hicgen.reference.ldlt import ldlt_unpivoted
+from hicgen.reference.ldlt import ldlt_raised, ldlt_unpivoted
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -116,19 +116,23 @@ class ReferenceLaw:
     # ---------------------------------------------------------------- the law
     def hic_tau(self, q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, pivot_bound, mu_fallback,
                 cos_min, **null) -> dict:
-        """The generated hic_tau's contract (law.md "Damping"): the exact law, or the damped one with
-        mu = mu_fallback when the smallest LDL pivot of J_S B^-1 J_S^T is under pivot_bound."""
+        """The generated hic_tau's contract (law.md "Damping"): the exact law when every LDL pivot of
+        J_S B^-1 J_S^T is at or above pivot_bound; else the law with J_S B^-1 J_S^T + E, E the diagonal that
+        raises each short pivot to mu_fallback as the factorization goes (ldlt_raised). pivot_min: the smallest
+        pivot as computed, before it is raised."""
         exact = self.law(q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, 0.0, cos_min, **null)
-        if exact["pivot_min"] >= float(pivot_bound):
+        _, D_used, D_raw = ldlt_raised(exact["Lambda_S_inv"], float(pivot_bound), float(mu_fallback))
+        if np.all(D_raw >= float(pivot_bound)):
             return exact
-        out = self.law(q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, float(mu_fallback), cos_min,
+        out = self.law(q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, D_used - D_raw, cos_min,
                        **null)
-        out["pivot_min"] = exact["pivot_min"]
+        out["pivot_min"] = float(np.nanmin(D_raw))
         return out
 
     def law(self, q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f, mu, cos_min, **null) -> dict:
         """tau = C qd + [G] + J_S^T (Lambda_A a_cmd - Lambda_A Jdot_A qd + w_S) + (I - J_S^T Jbar_S^T) gamma_0
-        (seed, final law), with J_S B^-1 J_S^T + mu I in place of Lambda_S^-1 (law.md "Damping").
+        (seed, final law), with J_S B^-1 J_S^T + diag(mu) in place of Lambda_S^-1 (law.md "Damping"); mu a
+        scalar (mu I) or 6 values (a diagonal), 0 the exact law.
         null: the null-space task's inputs (null_q, null_K, null_D or null_k_z, ..., null_phi_des)."""
         n = self.n
         q, qd = _vec(q, n, "q"), _vec(qd, n, "qd")
@@ -137,7 +141,7 @@ class ReferenceLaw:
         F_des, s = _vec(F_des, 3, "F_des"), _vec(s, 3, "s")
         K, D = _vec(K, 6, "K"), _vec(D, 6, "D")
         c, K_f, B_f = _vec(c, 3, "c"), _vec(K_f, 3, "K_f"), _vec(B_f, 3, "B_f")
-        mu, cos_min = float(mu), float(cos_min)
+        mu, cos_min = np.broadcast_to(np.asarray(mu, dtype=float), (6,)), float(cos_min)
         expected = {"posture": {"null_q", "null_K", "null_D"},
                     "elbow": {"null_k_z", "null_k_att", "null_k_d", "null_z_offset", "null_phi_des"}}[self.null_task]
         if set(null) != expected:
@@ -190,7 +194,7 @@ class ReferenceLaw:
         # inner loop (seed, Khatib's dynamically consistent inverse); damping per law.md "mu"
         b_J_S = k["b_J_S"]
         B_inv = np.linalg.inv(B)  # B is positive definite
-        Lambda_S_inv = b_J_S @ B_inv @ b_J_S.T + mu * np.eye(6)
+        Lambda_S_inv = b_J_S @ B_inv @ b_J_S.T + np.diag(mu)
         Lambda_S = _inv(Lambda_S_inv)
         r = k["b_p_E"] - k["b_p_S"]
         A = (
@@ -198,10 +202,10 @@ class ReferenceLaw:
             @ blkdiag(self.ws_R_b, self.ws_R_b)
             @ np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
         )
-        if mu == 0.0:
+        if not np.any(mu):
             Lambda_A = _inv(J_A @ B_inv @ b_J_S.T)  # the seed's literal Lambda_A^-1 = J_A B^-1 J_S^T
         else:
-            Lambda_A = _inv(J_A @ B_inv @ b_J_S.T + mu * A)  # = (A Lambda_S^-1)^-1 = Lambda_S A^-1
+            Lambda_A = _inv(J_A @ B_inv @ b_J_S.T + A @ np.diag(mu))  # = (A Lambda_S^-1)^-1 = Lambda_S A^-1
         Jbar_S = B_inv @ b_J_S.T @ Lambda_S
         null_projector = np.eye(n) - b_J_S.T @ Jbar_S.T
         gamma = Lambda_A @ a_cmd - Lambda_A @ Jdot_A_qdot
@@ -237,6 +241,7 @@ class ReferenceLaw:
             "G": G,
             "b_J_S": b_J_S,
             "Lambda_S": Lambda_S,
+            "Lambda_S_inv": Lambda_S_inv,
             "Lambda_A": Lambda_A,
             "Jbar_S": Jbar_S,
             "null_projector": null_projector,

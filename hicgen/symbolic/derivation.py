@@ -76,9 +76,10 @@ class Derivation:
     def hic_graph(self):
         """(inputs, outputs, blocks) of the HIC law; blocks are the seed's named intermediates.
 
-        Damped fallback inside the graph (constant time): the exact Lambda_S^-1 = J_S B^-1 J_S^T is
-        factored; if its smallest pivot is under the pivot_bound input (the runtime's pivot_min), the law uses J_S B^-1 J_S^T +
-        mu_fallback I instead (docs/law.md, "Damping")."""
+        Damping inside the graph (constant time): the LDL^T of Lambda_S^-1 = J_S B^-1 J_S^T replaces each
+        pivot under the pivot_bound input (the runtime's pivot_min) by mu_fallback as it factors, i.e. it
+        factors J_S B^-1 J_S^T + E, E >= 0 diagonal on the short pivots only (docs/law.md, "Damping");
+        pivot_min is the smallest pivot as computed."""
         i = _symbols(hic_inputs(self.null_task), self.n)
         q, qd, frames = i["q"], i["qd"], self.cfg.frames
         op = operational_space.operational_state(self.prims, frames, self.ws_R_b, self.b_p_ws, q, qd, i["cos_min"])
@@ -87,17 +88,17 @@ class Derivation:
                           i["K"], i["D"], i["c"], i["K_f"], i["B_f"])
         b_p_E, _ = self.prims.pose(frames.end_effector, q)
         B = self.prims.M_arm(q)
-        gamma_0, cos_theta_null = self._gamma_0(i, q, qd, B, b_p_E)
+        gamma_0, cos_theta_null, Binv_gamma_0 = self._gamma_0(i, q, qd, B, b_p_E)
         B_factor = hic_law.joint_space_factor(B)
         b_J_S = self.prims.J(frames.sensor, q)
-        _, _, _, d_exact = hic_law.lambda_S_factor(b_J_S, B_factor, 0.0)
-        pivot_min = min_of(d_exact)
-        mu = ca.if_else(pivot_min >= i["pivot_bound"], 0.0, i["mu_fallback"])
-        tau, _ = hic_law.inner_loop_tau(self._h(q, qd, arm=True), b_J_S, B_factor, i["w_S"], op, a, gamma_0, mu)
+        _, W, Lambda_factor, d_raw = hic_law.lambda_S_factor(b_J_S, B_factor, i["pivot_bound"], i["mu_fallback"])
+        pivot_min = min_of(d_raw)
+        tau = hic_law.inner_loop_tau(self._h(q, qd, arm=True), b_J_S, B_factor, W, Lambda_factor, i["w_S"], op, a,
+                                     gamma_0, Binv_gamma_0)
         out = dict(tau=tau, x=op.x, xd=op.xd, a_cmd=a, ws_F=ws_F, pivot_min=pivot_min, cos_theta=op.cos_theta,
                    cos_theta_null=cos_theta_null)
         blocks = dict(Phi=op.x[3:6], T=op.rates.T(), J_A=op.A @ b_J_S, Jdot_A_qdot=op.Jdot_A_qdot, a_cmd=a,
-                      gamma_0=gamma_0, tau=tau, **hic_law.inner_loop_blocks(b_J_S, B_factor, op, mu))
+                      gamma_0=gamma_0, tau=tau, **hic_law.inner_loop_blocks(b_J_S, B_factor, op, Lambda_factor))
         return i, out, blocks
 
     def hic_tau(self) -> ca.Function:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 
 from hicgen.symbolic.euler import wrap
-from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
+from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_raised, ldl_solve, scale_rows, symmetric_product
 
 
 def a_cmd(x, xd, ws_F, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f):
@@ -29,34 +29,38 @@ def joint_space_factor(B):
     return ldl(tip_first(tip_first(B).T).T)
 
 
-def lambda_S_factor(b_J_S, B_factor, mu):
-    """Y = L_B^-1 P J_S^T, W = D_B^-1 Y and the LDL^T (L, d) of Lambda_S^-1 = Y^T W + mu I = J_S B^-1 J_S^T + mu I."""
+def lambda_S_factor(b_J_S, B_factor, pivot_bound=None, pivot_value=None):
+    """Y = L_B^-1 P J_S^T, W = D_B^-1 Y and the LDL^T of Lambda_S^-1 = Y^T W = J_S B^-1 J_S^T, each pivot under
+    pivot_bound replaced by pivot_value (docs/law.md "Damping"; none replaced: the exact law). Returns
+    (Y, W, (L, d), d_raw): d the pivots used, d_raw as computed."""
     L_B, d_B = B_factor
     Y = ldl_forward(L_B, tip_first(b_J_S.T))                     # L_B^-1 P J_S^T (n x 6)
     W = scale_rows(Y, d_B)                                       # D_B^-1 L_B^-1 J_S^T
-    L, d = ldl(symmetric_product(Y, W) + mu * ca.SX.eye(6))
-    return Y, W, L, d
+    L, d, d_raw = ldl_raised(symmetric_product(Y, W), pivot_bound, pivot_value)
+    return Y, W, (L, d), d_raw
 
 
-def inner_loop_tau(h, b_J_S, B_factor, w_S, op, a, gamma_0, mu):
+def inner_loop_tau(h, b_J_S, B_factor, W, Lambda_factor, w_S, op, a, gamma_0, Binv_gamma_0=None):
     """tau = h + J_S^T (Lambda_A a - Lambda_A Jdot_A qdot + w_S) + (I - J_S^T Jbar_S^T) gamma_0.
 
-    With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (+ mu I); one 6x6 LDL^T
-    serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) - J_S B^-1 gamma_0)).
-    With P B P^T = L_B D_B L_B^T and Y = L_B^-1 P J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle once)
-    and J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 P gamma_0: forward substitutions only. Returns (tau, pivot_min)."""
-    _, W, L, d = lambda_S_factor(b_J_S, B_factor, mu)
-    JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], tip_first(gamma_0))
+    With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (its damped factorization);
+    one 6x6 LDL^T serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) -
+    J_S B^-1 gamma_0)). With P B P^T = L_B D_B L_B^T and Y = L_B^-1 P J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y
+    (upper triangle once) and J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 P gamma_0: forward substitutions only;
+    or J_S (B^-1 gamma_0) when the null-space task knows B^-1 gamma_0 (the posture task: no substitution)."""
+    if Binv_gamma_0 is None:
+        JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], tip_first(gamma_0))
+    else:
+        JBinv_gamma_0 = b_J_S @ Binv_gamma_0
     rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
-    wrench = ldl_solve(L, d, rhs)
-    return h + gamma_0 + b_J_S.T @ (w_S + wrench), min_of(d)
+    wrench = ldl_solve(*Lambda_factor, rhs)
+    return h + gamma_0 + b_J_S.T @ (w_S + wrench)
 
 
-def inner_loop_blocks(b_J_S, B_factor, op, mu):
+def inner_loop_blocks(b_J_S, B_factor, op, Lambda_factor):
     """Lambda_A = Lambda_S A^-1 and the null projector I - J_S^T Jbar_S^T from the law's own factorization,
     for inspection only (the law never forms them)."""
-    _, _, L, d = lambda_S_factor(b_J_S, B_factor, mu)
-    Lambda_A = ldl_solve(L, d, op.A_inv)
+    Lambda_A = ldl_solve(*Lambda_factor, op.A_inv)
     Binv_JT = tip_first(ldl_solve(*B_factor, tip_first(b_J_S.T)))  # B^-1 J_S^T
-    Jbar_S_T = ldl_solve(L, d, Binv_JT.T)                          # Lambda_S J_S B^-1
+    Jbar_S_T = ldl_solve(*Lambda_factor, Binv_JT.T)                # Lambda_S J_S B^-1
     return dict(Lambda_A=Lambda_A, null_projector=ca.SX.eye(b_J_S.size2()) - b_J_S.T @ Jbar_S_T)

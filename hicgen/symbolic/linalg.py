@@ -14,15 +14,26 @@ def reciprocal(x):
 
 def ldl(A):
     """Unpivoted LDL^T of a symmetric positive definite A: returns (L unit lower, d pivots)."""
+    L, d, _ = ldl_raised(A)
+    return L, d
+
+
+def ldl_raised(A, bound=None, value=None):
+    """Unpivoted LDL^T in which every pivot under `bound` is raised to at least `value` as its column is
+    factored (a modified Cholesky factorization in the manner of Gill and Murray): L diag(d) L^T =
+    A + diag(d - d_raw) exactly, d - d_raw >= 0, nonzero on the short pivots only, zero when none is short.
+    Returns (L, d, d_raw): d the pivots used, d_raw as computed before. Without a bound, d = d_raw: the
+    plain factorization. A NaN pivot compares false and becomes `value` (the runtime reports the input)."""
     n = A.size1()
     L = [[None] * n for _ in range(n)]
-    d = [None] * n
+    d, d_raw = [None] * n, [None] * n
     for j in range(n):
-        d[j] = A[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        d_raw[j] = A[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0))
+        d[j] = d_raw[j] if bound is None else ca.if_else(ca.logic_or(d_raw[j] >= bound, d_raw[j] > value), d_raw[j], value)
         inv_d = reciprocal(d[j])  # one division per column, products below
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) * inv_d
-    return L, d
+    return L, d, d_raw
 
 
 def ldl_solve(L, d, B):

@@ -11,8 +11,9 @@ def gamma_0_posture(B, q, qd, null_q, null_K, null_D):
     """Joint posture: gamma_0 = B (K (q_null - q) - D qd), so the projected motion is the joint-space
     acceleration K (q_null - q) - D qd filtered by the dynamically consistent null projector.
 
-    Returns (gamma_0, cos_theta_null = 1)."""
-    return B @ (null_K * (null_q - q) - null_D * qd), ca.SX(1.0)
+    Returns (gamma_0, cos_theta_null = 1, B^-1 gamma_0: the joint acceleration, so the law needs no solve)."""
+    qdd_null = null_K * (null_q - q) - null_D * qd
+    return B @ qdd_null, ca.SX(1.0), qdd_null
 
 
 def gamma_0_elbow(prims, null_frames, q, qd, b_p_E, k_z, k_att, k_d, z_offset, phi_des, cos_min):
@@ -20,7 +21,7 @@ def gamma_0_elbow(prims, null_frames, q, qd, b_p_E, k_z, k_att, k_d, z_offset, p
     altitude (held z_offset above E) and the attitude frame's third ZYX angle (held at phi_des: the
     seed's 0 is convention-dependent; with the LWR4+ URDF's frames the arm plane is vertical at pi).
 
-    Returns (gamma_0, cos_theta of the attitude frame)."""
+    Returns (gamma_0, cos_theta of the attitude frame, None: B^-1 gamma_0 is not known without a solve)."""
     L4, L5 = null_frames
     b_p_L4, _ = prims.pose(L4, q)
     _, b_R_L5 = prims.pose(L5, q)
@@ -32,4 +33,4 @@ def gamma_0_elbow(prims, null_frames, q, qd, b_p_E, k_z, k_att, k_d, z_offset, p
     wrench = -k_d * (J_im @ qd)
     wrench[2] = wrench[2] + k_z * e_z
     wrench[5] = wrench[5] + k_att * e_att
-    return J_im.T @ wrench, cos_theta_L5
+    return J_im.T @ wrench, cos_theta_L5, None
