@@ -2,10 +2,11 @@
 (callgrind), ns per call and the deviation from the reference.
 
 The law is rebuilt from hicgen.symbolic with each lever switched off by putting back what it replaced
-(the old forms are here, nowhere else): 0 = today's law (inputs and the in-graph damped fallback of
-today) with the forms of 4ba75ee (Pinocchio primitives, wrap by atan2(sin, cos), libm fmax/fmin,
+(the old forms are here, nowhere else): 0 = today's inputs and the in-graph damping as first written
+(the exact LDL^T for the pivot, then that of Lambda_S^-1 + mu I) with the forms of 4ba75ee (Pinocchio primitives, wrap by atan2(sin, cos), libm fmax/fmin,
 y * (1/d) that casadi turns into y / d, joints eliminated base first); then the chain primitives (one shared forward pass), the floor wrap, selects for max/min,
-reciprocal products, the tip-first elimination with the exact zero of J_S's tip column. Each variant's
+reciprocal products, the tip-first elimination with the exact zero of J_S's tip column, one LDL^T with
+its short pivots raised, J_S B^-1 gamma_0 without a solve for the posture task. Each variant's
 hic_tau is generated with casadi, post-processed like the law (hicgen.codegen.cfix) and compiled -O2.
 """
 
@@ -61,29 +62,56 @@ def _generic_jacobian(self, name):
     return J
 
 
+def _two_factorizations(b_J_S, B_factor, pivot_bound=None, pivot_value=None):
+    """The damping before the raised LDL^T: the exact Lambda_S^-1 factored for its smallest pivot, then
+    Lambda_S^-1 + mu_fallback I factored again when that pivot is short (both always evaluated)."""
+    L_B, d_B = B_factor
+    Y = linalg.ldl_forward(L_B, hic_law.tip_first(b_J_S.T))
+    W = linalg.scale_rows(Y, d_B)
+    G = linalg.symmetric_product(Y, W)
+    _, d_exact = linalg.ldl(G)
+    if pivot_bound is None:
+        return Y, W, linalg.ldl(G), d_exact
+    mu = ca.if_else(derivation.min_of(d_exact) >= pivot_bound, 0.0, pivot_value)
+    return Y, W, linalg.ldl(G + mu * ca.SX.eye(6)), d_exact
+
+
+def _posture_by_substitution(B, q, qd, null_q, null_K, null_D):
+    gamma_0, cos_null, _ = _posture_shortcut(B, q, qd, null_q, null_K, null_D)
+    return gamma_0, cos_null, None  # J_S B^-1 gamma_0 by the forward substitution of gamma_0
+
+
+_posture_shortcut = null_space.gamma_0_posture
+
 LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap by floor (was atan2(sin, cos))",
           "selects for max/min (were libm fmax/fmin calls)", "reciprocal products (were y / d divisions)",
-          "tip-first LDL^T of B + exact zero J_S tip column"]
+          "tip-first LDL^T of B + exact zero J_S tip column",
+          "one LDL^T of Lambda_S^-1 with short pivots raised (was: exact LDL^T, then that of Lambda_S^-1 + mu I)",
+          "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)"]
 
 
 @contextlib.contextmanager
 def _levers(k: int):
     """The law with the first k levers on."""
-    saved = [(euler, "wrap"), (hic_law, "wrap"), (null_space, "wrap"), (hic_law, "min_of"), (derivation, "min_of"),
-             (euler, "branchless_max"),
-             (euler.RateMap, "of_R"), (linalg, "reciprocal"), (euler, "reciprocal"), (hic_law, "tip_first")]
+    saved = [(euler, "wrap"), (hic_law, "wrap"), (null_space, "wrap"), (derivation, "min_of"),
+             (euler, "branchless_max"), (euler.RateMap, "of_R"), (linalg, "reciprocal"), (euler, "reciprocal"),
+             (hic_law, "tip_first"), (hic_law, "lambda_S_factor"), (null_space, "gamma_0_posture")]
     old = [(m, a, m.__dict__[a]) for m, a in saved]
     try:
         if k < 2:
             euler.wrap = hic_law.wrap = null_space.wrap = _old_wrap
         if k < 3:
-            hic_law.min_of = derivation.min_of = _old_min_of
+            derivation.min_of = _old_min_of
             euler.branchless_max = ca.fmax
             euler.RateMap.of_R = classmethod(_old_of_R)
         if k < 4:
             linalg.reciprocal = euler.reciprocal = lambda x: 1 / x
         if k < 5:
             hic_law.tip_first = lambda x: x
+        if k < 6:
+            hic_law.lambda_S_factor = _two_factorizations
+        if k < 7:
+            null_space.gamma_0_posture = _posture_by_substitution
         yield
     finally:
         for m, a, v in old:
@@ -122,26 +150,25 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Funct
         with _levers(k):
             d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_")
             d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
-            out.append(("4ba75ee's forms (today's inputs and damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
+            out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
     with _without_fallback():
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out
 
 
-WITHOUT_FALLBACK = "(for comparison) today's law without the damped fallback: one 6x6 LDL^T (mu = 0 always)"
+WITHOUT_FALLBACK = "(for comparison) today's law without the damping: no pivot raised, whatever its value"
 
 
 @contextlib.contextmanager
 def _without_fallback():
-    """The inner loop with mu = 0 whatever the pivot: its LDL^T is the exact one the pivot test already
-    factors (cse shares it), so the second 6x6 factorization of the in-graph fallback disappears. Equal to the
-    law where the pivot is at or above pivot_bound (every bench state); not a law to ship."""
-    keep = hic_law.inner_loop_tau
-    hic_law.inner_loop_tau = lambda h, J, Bf, w, op, a, g0, mu: keep(h, J, Bf, w, op, a, g0, 0.0)
+    """The inner loop's LDL^T without the pivot selects: equal to the law where every pivot is at or above
+    pivot_bound (every bench state); what the damping costs. Not a law to ship."""
+    keep = hic_law.lambda_S_factor
+    hic_law.lambda_S_factor = lambda J, Bf, bound=None, value=None: keep(J, Bf)
     try:
         yield
     finally:
-        hic_law.inner_loop_tau = keep
+        hic_law.lambda_S_factor = keep
 
 
 def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn: Path, build: Path,

@@ -2,7 +2,7 @@
 
 The slow part, refreshed every k steps: B(q) of the arm, its LDL^T, Y = L_B^-1 J_S^T, W = D_B^-1 Y, the
 smallest pivot of the exact Lambda_S^-1 and the LDL^T of Lambda_S^-1 + mu I with the law's damping choice
-(hicgen.symbolic.hic_law.lambda_S_factor; mu = mu_fallback under pivot_bound, docs/law.md "Damping").
+(hicgen.symbolic.hic_law.lambda_S_factor: its short pivots raised to mu_fallback, docs/law.md "Damping").
 The fast part, every step: everything else (kinematics, C qd, the outer loop, gamma_0 (posture: with the
 slow part's B), the right-hand side, the 6x6 solve, tau) with the last factors. Built here from
 hicgen.symbolic the way derivation.hic_graph assembles the law, generated with casadi and compiled like
@@ -21,7 +21,7 @@ from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.symbolic import hic_law, operational_space
 from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
-from hicgen.symbolic.linalg import ldl_forward, ldl_solve, min_of
+from hicgen.symbolic.linalg import ldl_forward, ldl_solve
 
 SLOW_INPUTS = ("q", "pivot_bound", "mu_fallback")
 
@@ -63,9 +63,7 @@ def functions(robot, primitives_dir):
     J_S = p.J(fr.sensor, q)
     B = p.M_arm(q)
     L_B, d_B = hic_law.joint_space_factor(B)
-    _, _, _, d_exact = hic_law.lambda_S_factor(J_S, (L_B, d_B), 0.0)
-    mu = ca.if_else(min_of(d_exact) >= i["pivot_bound"], 0.0, i["mu_fallback"])
-    _, W, L, dd = hic_law.lambda_S_factor(J_S, (L_B, d_B), mu)
+    _, W, (L, dd), _ = hic_law.lambda_S_factor(J_S, (L_B, d_B), i["pivot_bound"], i["mu_fallback"])
     packed = ca.vertcat(*[L_B[r][c] for r in range(n) for c in range(r)], *d_B, ca.vec(B), ca.vec(W),
                         *[L[r][c] for r in range(6) for c in range(r)], *dd)
     slow = ca.Function("slow_factor", [i[k] for k in SLOW_INPUTS], [packed], list(SLOW_INPUTS), ["factors"],
@@ -79,8 +77,10 @@ def functions(robot, primitives_dir):
     a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
                       i["c"], i["K_f"], i["B_f"])
     b_p_E, _ = p.pose(fr.end_effector, q)
-    gamma_0, _ = d._gamma_0(i, q, qd, Bf, b_p_E)
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - Wf.T @ ldl_forward(L_Bf, hic_law.tip_first(gamma_0))
+    gamma_0, _, Binv_gamma_0 = d._gamma_0(i, q, qd, Bf, b_p_E)
+    JBinv_gamma_0 = (Wf.T @ ldl_forward(L_Bf, hic_law.tip_first(gamma_0)) if Binv_gamma_0 is None
+                     else J_S @ Binv_gamma_0)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     tau = d._h(q, qd, arm=True) + gamma_0 + J_S.T @ (i["w_S"] + ldl_solve(Lf, ddf, rhs))
     fast = ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True})
     ins, outs, _ = d.hic_graph()

@@ -8,14 +8,15 @@
 // hic_inputs): q, qd, w_S, x_des, xd_des, xdd_des, F_des, s, K, D, c, K_f, B_f (arg[0..12]), then the
 // null-space task's inputs (elbow: null_k_z, null_k_att, null_k_d, null_z_offset, null_phi_des;
 // posture: null_q, null_K, null_D), then pivot_bound, mu_fallback, cos_min.
-// Damping (docs/law.md): the exact J_S B^-1 J_S^T is factored; when its smallest pivot is under
-// pivot_bound, it is factored again with + mu_fallback I (a branch here: C++ may branch, the
-// generated graph evaluates both factorizations).
+// Damping (docs/law.md): the unpivoted LDL^T of J_S B^-1 J_S^T raises each pivot under pivot_bound
+// to at least mu_fallback as it factors, i.e. it factors J_S B^-1 J_S^T + E, E diagonal on the short pivots.
+// Here the fast LLT runs first and the raised factorization only when a pivot is short (a branch:
+// C++ may branch; the generated graph evaluates its one factorization with selects).
 //
 //   pinb_hic_best      the best straightforward implementation: crba (WORLD: M and the joint
 //                      Jacobians in one pass) + forwardKinematics(q, qd, 0) + rnea for C qd, frame
 //                      Jacobians, classical acceleration; the generated code's structure
-//                      (J_A = A J_S, one LLT of B, one LLT of J_S B^-1 J_S^T + mu I).
+//                      (J_A = A J_S, one LLT of B, one LLT of J_S B^-1 J_S^T [+ E]).
 //   pinb_hic_delassus  Pinocchio's O(n) path: Lambda_S^-1 from computeDelassusMatrix (the OSIM
 //                      recursion on articulated inertias, 6D constraint at S; no CRBA, no 7x7
 //                      factorization), B^-1 gamma_0 by ABA; the rest as pinb_hic_best.
@@ -159,6 +160,35 @@ double llt_pivot_min(const Eigen::LLT<M6> &llt) {
   return llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() : -INFINITY;
 }
 
+// The law's damped factorization (docs/law.md "Damping"): unpivoted LDL^T, each pivot under bound raised
+// to at least value (NaN: set to value) before its column is divided. Returns E = d_used - d_raw (L D L^T = M + diag(E))
+// and the smallest raw pivot.
+V6 raised_pivots(const M6 &M, double bound, double value, double &pivot_min) {
+  double d[6], L[6][6];
+  V6 E;
+  pivot_min = INFINITY;
+  for (int j = 0; j < 6; ++j) {
+    double s = M(j, j);
+    for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k] * d[k];
+    pivot_min = s < pivot_min ? s : pivot_min;
+    d[j] = s >= bound || s > value ? s : value;
+    E[j] = d[j] - s;
+    for (int i = j + 1; i < 6; ++i) {
+      double t = M(i, j);
+      for (int k = 0; k < j; ++k) t -= L[i][k] * L[j][k] * d[k];
+      L[i][j] = t / d[j];
+    }
+  }
+  return E;
+}
+
+// LLT of Lambda_S^-1, or of Lambda_S^-1 + E when a pivot is short; pivot_min as the law reports it.
+void factor_lambda(const M6 &Lsi, double bound, double value, Eigen::LLT<M6> &llt, double &pivot_min) {
+  llt.compute(Lsi);
+  pivot_min = llt_pivot_min(llt);
+  if (!(pivot_min >= bound)) llt.compute(Lsi + M6(raised_pivots(Lsi, bound, value, pivot_min).asDiagonal()));
+}
+
 void write(double *const *res, const V7 &tau, const V6 &x, const V6 &xd, const V6 &a, const V3 &ws_F,
            double pivot_min, double cos_theta, double cos_null) {
   Eigen::Map<V7>{res[0]} = tau;
@@ -300,13 +330,13 @@ int pinb_hic_best(void *ctx, const double *const *arg, double *const *res) {
   V7 gamma_0, a_null;
   const double cos_null = null_space(c, arg, B, o.b_p_E, gamma_0, a_null);
 
-  // inner loop: one LLT of B, one of Lambda_S^-1 (a second one with + mu_fallback I under pivot_bound)
+  // inner loop: one LLT of B, one of Lambda_S^-1 (a second one of Lambda_S^-1 + E when a pivot is short)
   const Eigen::LLT<M7> llt_B(B);
   const Eigen::Matrix<double, NV, 6> Binv_JT = llt_B.solve(J_S.transpose());
   const M6 Lsi = J_S * Binv_JT;
-  Eigen::LLT<M6> llt_L(Lsi);
-  const double pivot_min = llt_pivot_min(llt_L);
-  if (!(pivot_min >= pivot_bound)) llt_L.compute(Lsi + mu_fallback * M6::Identity());
+  Eigen::LLT<M6> llt_L;
+  double pivot_min;
+  factor_lambda(Lsi, pivot_bound, mu_fallback, llt_L, pivot_min);
   const V6 J_Binv_gamma_0 = c.elbow ? V6(Binv_JT.transpose() * gamma_0) : V6(J_S * a_null);
   const V6 wrench = llt_L.solve(A_inv_times(c, o, o.a - o.Jdot_A_qd) - J_Binv_gamma_0);
   const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
@@ -348,9 +378,9 @@ int pinb_hic_delassus(void *ctx, const double *const *arg, double *const *res) {
   M6 rot = M6::Zero();
   rot.topLeftCorner<3, 3>() = rot.bottomRightCorner<3, 3>() = d.oMf[c.S].rotation();
   const M6 Lsi = rot * Lsi_S.selfadjointView<Eigen::Upper>() * rot.transpose();
-  Eigen::LLT<M6> llt_L(Lsi);
-  const double pivot_min = llt_pivot_min(llt_L);
-  if (!(pivot_min >= pivot_bound)) llt_L.compute(Lsi + mu_fallback * M6::Identity());
+  Eigen::LLT<M6> llt_L;
+  double pivot_min;
+  factor_lambda(Lsi, pivot_bound, mu_fallback, llt_L, pivot_min);
   const V7 Binv_gamma_0 = c.elbow ? V7(pinocchio::aba(c.arm_h, c.delassus_data, q, c.zero, gamma_0)) : a_null;
   const V6 wrench = llt_L.solve(A_inv_times(c, o, o.a - o.Jdot_A_qd) - J_S * Binv_gamma_0);
   const V7 tau = h + gamma_0 + J_S.transpose() * (w_S + wrench);
@@ -405,24 +435,13 @@ int pinb_hic_literal(void *ctx, const double *const *arg, double *const *res) {
   if (!c.elbow) B = pinocchio::crba(m, d, q).selfadjointView<Eigen::Upper>();
   const double cos_null = null_space(c, arg, B, b_p_E, gamma_0, a_null);
 
-  // pivot_min: smallest pivot of the unpivoted LDL^T of the exact Lambda_S^-1 (as the reference reports it)
+  // the damping's diagonal E and pivot_min from the raised LDL^T of the exact Lambda_S^-1 (docs/law.md)
   const M6 Lsi_exact = J_S * Binv * J_S.transpose();
-  double dpiv[6], L[6][6], pivot_min = INFINITY;
-  for (int j = 0; j < 6; ++j) {
-    double s = Lsi_exact(j, j);
-    for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k] * dpiv[k];
-    dpiv[j] = s;
-    pivot_min = std::fmin(pivot_min, s);
-    for (int i = j + 1; i < 6; ++i) {
-      double t = Lsi_exact(i, j);
-      for (int k = 0; k < j; ++k) t -= L[i][k] * L[j][k] * dpiv[k];
-      L[i][j] = t / s;
-    }
-  }
-  const double mu = pivot_min >= pivot_bound ? 0.0 : mu_fallback;
+  double pivot_min;
+  const V6 E = raised_pivots(Lsi_exact, pivot_bound, mu_fallback, pivot_min);
   const M6 A = blk_Ti * rot_ws * shift;
-  const M6 Lambda_S = (Lsi_exact + mu * M6::Identity()).inverse();
-  const M6 Lambda_A = (J_A * Binv * J_S.transpose() + mu * A).inverse();
+  const M6 Lambda_S = (Lsi_exact + M6(E.asDiagonal())).inverse();
+  const M6 Lambda_A = (J_A * Binv * J_S.transpose() + A * E.asDiagonal()).inverse();
   const Eigen::Matrix<double, NV, 6> Jbar_S = Binv * J_S.transpose() * Lambda_S;
   const M7 N = M7::Identity() - J_S.transpose() * Jbar_S.transpose();
   const V7 tau = h + J_S.transpose() * (Lambda_A * a - Lambda_A * Jdot_A_qd + w_S) + N * gamma_0;

@@ -15,7 +15,7 @@ import casadi as ca
 
 from hicgen.symbolic import hic_law, operational_space
 from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
-from hicgen.symbolic.linalg import ldl, ldl_forward, ldl_solve, min_of, scale_rows, symmetric_product
+from hicgen.symbolic.linalg import ldl_forward, ldl_raised, ldl_solve, min_of, scale_rows, symmetric_product
 from hicgen.symbolic.primitives import Primitives
 
 _OPS = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_") and isinstance(getattr(ca, k), int)}
@@ -65,7 +65,7 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
                       i["c"], i["K_f"], i["B_f"])
     blocks.append(("outer loop a_cmd (HIC)", [a, ws_F]))
-    gamma_0, cos_null = d._gamma_0(i, q, qd, B, b_p_E)
+    gamma_0, cos_null, Binv_gamma_0 = d._gamma_0(i, q, qd, B, b_p_E)
     blocks.append((f"null space gamma_0 ({d.null_task})", [gamma_0, cos_null]))
     L_B, d_B = hic_law.joint_space_factor(B)
     blocks.append((f"LDL^T of B ({n}x{n})", [_lower(L_B, n), ca.vertcat(*d_B)]))
@@ -75,14 +75,13 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     G = symmetric_product(Y, W)
     blocks.append(("J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle)", [ca.vertcat(*[G[r, c] for r in range(6)
                                                                                    for c in range(r + 1)])]))
-    L0, d0 = ldl(G)
-    pivot_min = min_of(d0)
-    blocks.append(("LDL^T of the exact Lambda_S^-1 (6x6) + pivot_min", [_lower(L0, 6), pivot_min]))
-    mu = ca.if_else(pivot_min >= i["pivot_bound"], 0.0, i["mu_fallback"])
-    L, dd = ldl(G + mu * ca.SX.eye(6))
-    blocks.append(("damping choice + LDL^T of Lambda_S^-1 + mu I (the fallback, always evaluated)", [_lower(L, 6),
-                                                                                                    ca.vertcat(*dd)]))
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0))
+    L, dd, d_raw = ldl_raised(G, i["pivot_bound"], i["mu_fallback"])
+    pivot_min = min_of(d_raw)
+    blocks.append(("LDL^T of Lambda_S^-1 (6x6), short pivots raised, + pivot_min", [_lower(L, 6), ca.vertcat(*dd),
+                                                                                     pivot_min]))
+    JBinv_gamma_0 = (W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0)) if Binv_gamma_0 is None
+                     else J_S @ Binv_gamma_0)
+    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))
