@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "94b436bfc7a806ff07321f986ab8a764"; }
+const char *panda_build_id(void) { return "14e3fa3c2994ab7179420699e03d58fa"; }

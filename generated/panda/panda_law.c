@@ -77,7 +77,14 @@ static const casadi_int casadi_s4[3] = {10, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 3, 1};
 
 /* panda_hic_tau:(q[7],qd[7],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_q[7],null_K[7],null_D[7],pivot_bound,mu_fallback,cos_min)->(tau[7],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_null) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
+#define HICGEN_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define HICGEN_CPU_CLONES
+#endif
+
+HICGEN_CPU_CLONES static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -3585,7 +3592,7 @@ CASADI_SYMBOL_EXPORT int panda_hic_tau_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* panda_approach_tau:(q[7],qd[7],q_d[7],qd_d[7],qdd_d[7],K_p[7],K_d[7])->(tau[7]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -5368,7 +5375,7 @@ CASADI_SYMBOL_EXPORT int panda_approach_tau_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* panda_ft_wrench:(q[7],w_meas[6],theta[10])->(w_S[6]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -5652,7 +5659,7 @@ CASADI_SYMBOL_EXPORT int panda_ft_wrench_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* panda_ft_gravity:(q[7])->(b_R_S[3x3],s_g[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
@@ -5876,7 +5883,7 @@ CASADI_SYMBOL_EXPORT int panda_ft_gravity_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* panda_forward_kinematics:(q[7])->(x[6],b_p_E[3]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;

@@ -75,7 +75,14 @@ static const casadi_int casadi_s3[3] = {10, 1, 1};
 static const casadi_int casadi_s4[3] = {3, 3, 1};
 
 /* ur5_hic_tau:(q[6],qd[6],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_q[6],null_K[6],null_D[6],pivot_bound,mu_fallback,cos_min)->(tau[6],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_null) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
+#define HICGEN_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define HICGEN_CPU_CLONES
+#endif
+
+HICGEN_CPU_CLONES static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -2947,7 +2954,7 @@ CASADI_SYMBOL_EXPORT int ur5_hic_tau_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* ur5_approach_tau:(q[6],qd[6],q_d[6],qd_d[6],qdd_d[6],K_p[6],K_d[6])->(tau[6]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -4258,7 +4265,7 @@ CASADI_SYMBOL_EXPORT int ur5_approach_tau_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* ur5_ft_wrench:(q[6],w_meas[6],theta[10])->(w_S[6]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4544,7 +4551,7 @@ CASADI_SYMBOL_EXPORT int ur5_ft_wrench_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* ur5_ft_gravity:(q[6])->(b_R_S[3x3],s_g[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -4766,7 +4773,7 @@ CASADI_SYMBOL_EXPORT int ur5_ft_gravity_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* ur5_forward_kinematics:(q[6])->(x[6],b_p_E[3]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+HICGEN_CPU_CLONES static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;

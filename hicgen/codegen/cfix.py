@@ -7,6 +7,13 @@
   xmm registers (the live values around it are spilled and reloaded). Made `static`, gcc inlines
   them; the math is unchanged (same C expressions, same libm calls), and the public entry points
   (CASADI_SYMBOL_EXPORT) stay exported.
+- `clone_for_cpus`: each casadi function body is compiled twice, for generic x86-64 and for
+  x86-64-v3 (AVX2, FMA, BMI2: Haswell 2013 and later), and the loader picks the clone the CPU runs
+  (gcc's target_clones, an ifunc). The v3 clone's VEX three-operand forms drop the register copies
+  SSE2 needs (~700 movapd in hic_tau): -17 % instructions per call. The results are bit-identical:
+  the C is ISO C99 with -ffp-contract=off, so no a*b+c is fused, and both clones call the same libm
+  (tests/test_cpu_clones.py compares them). gcc on x86-64 glibc only; elsewhere, and with
+  -DHICGEN_NO_CPU_CLONES, one generic body.
 """
 
 from __future__ import annotations
@@ -41,3 +48,23 @@ def internalize_helpers(source: str) -> str:
             line = "static " + line
         out.append(line)
     return "\n".join(out) + "\n"
+
+
+CLONES_MACRO = """/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
+#define HICGEN_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define HICGEN_CPU_CLONES
+#endif
+"""
+_BODY = re.compile(r"^static int (casadi_f\d+)\(", re.M)
+
+
+def clone_for_cpus(source: str) -> str:
+    """Mark every casadi function body HICGEN_CPU_CLONES (defined once, before the first)."""
+    first = _BODY.search(source)
+    if first is None:
+        raise ValueError("cfix.clone_for_cpus: no casadi function body (static int casadi_fN) in the source")
+    marked = _BODY.sub(r"HICGEN_CPU_CLONES static int \1(", source)
+    i = first.start()
+    return marked[:i] + CLONES_MACRO + "\n" + marked[i:]

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from hicgen import __version__, runtime_spec
 from hicgen.codegen import install
-from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
+from hicgen.codegen.cfix import clone_for_cpus, internalize_helpers, mark_unused_parameters
 from hicgen.robot import Robot
 from hicgen.scene import write_scene
 from hicgen.symbolic import derivation
@@ -163,7 +163,8 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
         for f in named.values():
             cg.add(f)
         cg.generate(str(tmp) + os.sep)
-        (tmp / f"{law}.c").write_text(internalize_helpers(mark_unused_parameters((tmp / f"{law}.c").read_text())))
+        law_c = internalize_helpers(mark_unused_parameters((tmp / f"{law}.c").read_text()))
+        (tmp / f"{law}.c").write_text(clone_for_cpus(law_c))
         (tmp / "law").mkdir()
         for name, f in named.items():
             f.save(str(tmp / "law" / f"{name}.casadi"))

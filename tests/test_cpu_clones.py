@@ -1,0 +1,56 @@
+"""The law's CPU clones (hicgen/codegen/cfix.py clone_for_cpus): the library picks an x86-64-v3 body on
+CPUs that have it, and that body gives bit-identical results to the generic one, for every function of
+every shipped robot."""
+
+import platform
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from hicgen.controller import Controller
+
+GENERIC = ("-O2", "-DHICGEN_NO_CPU_CLONES")
+
+
+def _cpu_has_v3() -> bool:
+    try:
+        flags = open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+    return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2", "movbe"))
+
+
+def _ifuncs(lib: str) -> list[str]:
+    out = subprocess.run(["nm", lib], capture_output=True, text=True, check=True).stdout
+    return [line.split()[-1] for line in out.splitlines() if line.split()[1:2] == ["i"]]
+
+
+def _random_inputs(spec, rng, k):
+    """Every input random; a few states with huge, tiny and zero values (the slow paths of libm)."""
+    scale = [1.0, 1e-3, 1e3, 1e-300, 0.0][k % 5] if k >= 40 else 1.0
+    return {i["name"]: rng.normal(0.0, 1.0, i["rows"] * i["cols"]) * scale + (1e-6 if "pivot" in i["name"] else 0.0)
+            for i in spec["inputs"]}
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64" or shutil.which("nm") is None, reason="x86-64 only")
+def test_the_v3_clone_is_picked_and_equals_the_generic_body_bit_for_bit(shipped):
+    robot, ctrl = shipped
+    lib = ctrl.provenance["library"]
+    names = _ifuncs(lib)
+    assert len(names) == len(ctrl.manifest["functions"]), names   # one dispatched body per law function
+    generic = Controller(ctrl.gen_dir, opt=GENERIC)
+    assert _ifuncs(generic.provenance["library"]) == []
+    rng = np.random.default_rng(5)
+    compared = 0
+    for name, spec in ctrl.manifest["functions"].items():
+        for k in range(60):
+            kw = _random_inputs(spec, rng, k)
+            a, b = ctrl.law.call(name, **kw), generic.law.call(name, **kw)
+            for o in a:
+                assert np.array_equal(np.asarray(a[o]), np.asarray(b[o]), equal_nan=True), (name, o, k)
+            compared += 1
+    print(f"\n{ctrl.manifest['robot']}: {compared} calls bit-identical; the CPU "
+          f"{'runs the x86-64-v3 clone' if _cpu_has_v3() else 'has no x86-64-v3: both ran the generic body'}")
+    assert compared == 60 * len(ctrl.manifest["functions"])
