@@ -113,6 +113,10 @@ def table(r: dict) -> str:
               + "; ".join(f"generated {label} = **{r['speedup_vs_pinocchio_cpp_by_flags'][label]:.2f}x** [{sp[f'{b}/gen_{label}']:.2f}x]"
                           for label in flags)
               + f"; literal / generated O2 = {r['speedup_vs_pinocchio_cpp_literal']:.2f}x [{sp['pin_literal/gen_O2']:.2f}x]. "
+              + (f"Each Pinocchio candidate, paired, against the default build O2 / its generic body O2_generic: "
+                 + "; ".join(f"{c} {sp[f'{c}/gen_O2']:.2f}x / {sp[f'{c}/gen_O2_generic']:.2f}x"
+                             for c in r["pinocchio_cpp_ns_by_candidate"] if f"{c}/gen_O2_generic" in sp) + ". "
+                 if "gen_O2_generic" in str(sp) else "")
               + f"Approach: rnea / generated = {r['approach']['speedup_vs_pinocchio_rnea']:.2f}x, "
               f"crba + rnea / generated = {r['approach']['speedup_vs_pinocchio_crba_rnea']:.2f}x.", ""]
 
@@ -189,9 +193,10 @@ def table(r: dict) -> str:
 
     t = r["targets"]
     L += [f"**Targets** (issue 11): >= 5x best Pinocchio C++ at the default build: {'met' if t['speedup_ge_5'] else 'missed'} "
-          f"({r['speedup_vs_pinocchio_cpp']:.2f}x; at v3: {r['speedup_vs_pinocchio_cpp_by_flags'].get('v3', float('nan')):.2f}x); "
+          f"({r['speedup_vs_pinocchio_cpp']:.2f}x, the x86-64-v3 body on this CPU, against {r['pinocchio_cpp_best_baseline']} "
+          f"-O3 generic x86-64; the generic body alone: {r.get('speedup_vs_pinocchio_cpp_generic', float('nan')):.2f}x); "
           f"<= 4.6k x86 instructions per call (callgrind, default build): {'met' if t['callgrind_le_4600'] else 'missed'} "
-          f"({irs('gen_O2')}; v3 {irs('gen_v3')}); runtime step_hic's worst case over the adversarial inputs <= 1.5x "
+          f"({irs('gen_O2')}; generic body {irs('gen_O2_generic')}); runtime step_hic's worst case over the adversarial inputs <= 1.5x "
           "its nominal median: " + ", ".join(f"{k} {'met' if v else 'missed'} ({_worst_ratio(r, k):.2f}x)"
                                              for k, v in t.get("runtime_worst_case_le_1_5x", {}).items())
           + "; the law alone (no FTZ/DAZ): "

@@ -55,13 +55,15 @@ NATIVE = ("-O3", "-march=native")
 # of 0 = bit-identical results). x86-64-v3 = AVX2 + FMA + BMI (Haswell, 2013, and later); the
 # generated C is ISO C99, so gcc contracts no a*b+c into an FMA (-ffp-contract=off).
 # clang (when installed) the same way: it has no -ffp-contract=fast default either.
-FLAG_SETS = (("O2", ("-O2",)), ("v3", ("-O2", "-march=x86-64-v3")),
+# The default build holds two bodies of each law function, generic and x86-64-v3, and the loader picks the CPU's
+# (hicgen/codegen/cfix.py clone_for_cpus); O2_generic is the same build with the generic body only.
+FLAG_SETS = (("O2", ("-O2",)), ("O2_generic", ("-O2", "-DHICGEN_NO_CPU_CLONES")), ("v3", ("-O2", "-march=x86-64-v3")),
              ("O2_nomath", ("-O2", "-fno-math-errno", "-fno-trapping-math")), ("native", NATIVE))
 CLANG_SETS = (("clang_O2", ("-O2",)), ("clang_v3", ("-O2", "-march=x86-64-v3"))) if shutil.which("clang") else ()
 COMPILER = {label: "clang" for label, _ in CLANG_SETS}
 FLAG_SETS = FLAG_SETS + CLANG_SETS
-STEP_LABELS = ("O2", "v3")            # runtime steps timed for these builds
-CALLGRIND_GEN = ("O2", "v3", "O2_nomath") + tuple(label for label, _ in CLANG_SETS)  # valgrind: no AVX-512 (native)
+STEP_LABELS = ("O2", "O2_generic", "v3")  # runtime steps timed for these builds
+CALLGRIND_GEN = ("O2", "O2_generic", "v3", "O2_nomath") + tuple(label for label, _ in CLANG_SETS)  # no AVX-512 (native)
 PIN_HIC = ("pin_best", "pin_delassus", "pin_literal")
 APP_KEYS = ["q", "qd", "q_d", "qd_d", "qdd_d", "K_p", "K_d"]
 NULL_TASK_ID = {"elbow": 0, "posture": 1}  # bench/pinocchio_baseline.cpp's pinb_create
@@ -683,7 +685,9 @@ def main(argv=None) -> int:
         speedup_vs_pinocchio_cpp_native=med(H, best) / med(H, "gen_native"),
         speedup_vs_pinocchio_cpp_literal=med(H, "pin_literal") / med(H, "gen_O2"),
         speedup_paired_median={f"{best}/gen_{label}": paired(H, best, f"gen_{label}") for label, _ in FLAG_SETS}
-        | {"pin_literal/gen_O2": paired(H, "pin_literal", "gen_O2")},
+        | {"pin_literal/gen_O2": paired(H, "pin_literal", "gen_O2")}
+        | {f"{c}/gen_{label}": paired(H, c, f"gen_{label}") for c in PIN_HIC for label in ("O2", "O2_generic")},
+        speedup_vs_pinocchio_cpp_generic=med(H, best) / med(H, "gen_O2_generic"),
         approach=dict(generated_ns_per_step=med(A, "gen_O2"), generated_native_ns_per_step=med(A, "gen_native"),
                       generated_ns_per_step_by_flags={label: med(A, f"gen_{label}") for label, _ in FLAG_SETS},
                       pinocchio_rnea_ns=med(A, "pin_rnea"), pinocchio_crba_rnea_ns=med(A, "pin_crba"),
