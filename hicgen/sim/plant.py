@@ -70,14 +70,18 @@ TRACKED_FRAMES = {"null_space_position": "null_space.position_frame"}
 
 
 def truth_columns(n: int, bodies: Sequence[str]) -> dict[str, tuple[int, ...]]:
-    """A Truth as flat log columns, name -> per-tick shape in row order (hicgen.tasks.runlog): t, the
-    contact forces F_*, q_true, b_p_E, b_R_E (row-major), the ws force vectors, object_ws, b_p_<tracked link>.
+    """A Truth as flat log columns, name -> per-tick shape in row order (hicgen.tasks.runlog): first what is
+    computed per tick (t, the contact forces F_*, the ws force vectors, object_ws), then what MjData holds
+    (q_true, b_p_E, b_R_E row-major, b_p_<tracked link>): TwinPlant.write_truth writes each part in one go.
     (Truth's qd, tau_applied and w_true are not logged: no gate or plot reads them.)"""
     cols = {"t": (), "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
-            "q_true": (n,), "b_p_E": (3,), "b_R_E": (3, 3), "F_hand_object_ws": (3,), "F_hand_table_ws": (3,),
-            "object_ws": (4,)}
+            "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,),
+            "q_true": (n,), "b_p_E": (3,), "b_R_E": (3, 3)}
     cols.update({f"b_p_{b}": (3,) for b in bodies})
     return cols
+
+
+TRUTH_SCALARS = 15  # t, 4 normal forces, 2 x 3 ws force components, object_ws: the per-tick computed head
 
 
 _NAN3 = np.full(3, np.nan)
@@ -87,8 +91,8 @@ def flatten_truth(truth: Truth, bodies: Sequence[str], out: np.ndarray) -> None:
     """Write a Truth into out (truth_columns order), for any Plant's Truth."""
     c = truth.contact
     out[0:5] = (truth.t, c.hand_object, c.hand_table, c.object_table, c.links_table)
-    parts = [truth.q, truth.b_p_E, np.asarray(truth.b_R_E).ravel(), c.hand_object_ws, getattr(c, "hand_table_ws", _NAN3),
-             truth.object_ws, *(truth.b_p_bodies[b] for b in bodies)]
+    parts = [c.hand_object_ws, getattr(c, "hand_table_ws", _NAN3), truth.object_ws, truth.q, truth.b_p_E,
+             np.asarray(truth.b_R_E).ravel(), *(truth.b_p_bodies[b] for b in bodies)]
     np.concatenate(parts, out=out[5:])
 
 
@@ -162,8 +166,12 @@ class TwinPlant:
         self._qpos, self._qvel, self._ctrl, self._sens = d.qpos, d.qvel, d.ctrl, d.sensordata
         self._xpos, self._xmat = d.xpos, d.xmat
         # live views (rows) of what write_truth copies: E's position and rotation, the object's pose, the links
-        self._truth_views = (d.xpos[self.e_body], d.xmat[self.e_body], d.xpos[self.obj], d.xmat[self.obj],
-                             tuple(d.xpos[bid] for bid in self.bodies.values()))
+        self._obj_views = (d.xpos[self.obj], d.xmat[self.obj])
+        # what write_truth copies after its computed head: q (a view when the joints are a slice), E's position
+        # and rotation, the tracked links
+        self._truth_views = ((d.qpos[self._qs],) if isinstance(self._qs, slice) else ()) + (
+            d.xpos[self.e_body], d.xmat[self.e_body], *(d.xpos[bid] for bid in self.bodies.values()))
+        self._ids = twin._ids(self.model)
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
         self.k = 0
@@ -193,8 +201,9 @@ class TwinPlant:
     def step(self) -> None:
         # the first physics step reuses the table's normal force of the truth taken at this state, if any
         normal, self._table_normal = self._table_normal, None
+        m, d, ids = self.model, self.data, self._ids
         for _ in range(self.decimation):
-            twin.physics_step(self.model, self.data, normal)
+            twin.physics_step(m, d, normal, ids)
             normal = None
         self.k += 1
         self.t = self.k * self.control_dt
@@ -212,13 +221,12 @@ class TwinPlant:
     # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
     def write_truth(self, out: np.ndarray) -> None:
         """flatten_truth(self.truth(), ...) without building the Truth: straight from MjData into out (a log
-        row's truth part, truth_columns order); tests/test_tasks_runner.py checks the two agree bit for bit."""
-        c = twin.contact_forces(self.model, self.data)
-        self._table_normal = c.table_normal
-        out[0:5] = (self.t, c.hand_object, c.hand_table, c.object_table, c.links_table)
-        p_E, R_E, p_obj, R_obj, bodies = self._truth_views
-        np.concatenate((self._qpos[self._qs], p_E, R_E, c.hand_object_ws, c.hand_table_ws, self._object_ws(p_obj, R_obj), *bodies),
-                       out=out[5:])
+        row's truth part, truth_columns order): the computed head as one tuple, the MjData views bound at reset
+        as one concatenate; tests/test_plant_fast_path.py checks the two agree bit for bit."""
+        ho, ht, ot, lt, ws_ho, ws_ht, self._table_normal = twin.contact_sums(self.model, self.data, self._ids)
+        out[0:TRUTH_SCALARS] = (self.t, ho, ht, ot, lt) + ws_ho + ws_ht + self._object_ws_tuple(*self._obj_views)
+        views = self._truth_views if isinstance(self._qs, slice) else (self._qpos[self._qs], *self._truth_views)
+        np.concatenate(views, out=out[TRUTH_SCALARS:])
 
     def _w_true(self) -> np.ndarray:
         s = self._sens
@@ -231,6 +239,9 @@ class TwinPlant:
         return self._object_ws(self.data.xpos[self.obj], self.data.xmat[self.obj])
 
     def _object_ws(self, b_p, b_R_flat) -> np.ndarray:
+        return np.array(self._object_ws_tuple(b_p, b_R_flat))
+
+    def _object_ws_tuple(self, b_p, b_R_flat) -> tuple:
         """ws position and yaw from a base position and a row-major rotation (plain floats: numpy costs
         more than the arithmetic on 3-vectors)."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._ws_R_b
@@ -239,8 +250,8 @@ class TwinPlant:
         px, py, pz = px - bx, py - by, pz - bz
         m = b_R_flat.tolist()  # row-major: the object's x axis is (m[0], m[3], m[6])
         cx, cy = r00 * m[0] + r01 * m[3] + r02 * m[6], r10 * m[0] + r11 * m[3] + r12 * m[6]
-        return np.array((r00 * px + r01 * py + r02 * pz, r10 * px + r11 * py + r12 * pz,
-                         r20 * px + r21 * py + r22 * pz, math.atan2(cy, cx)))
+        return (r00 * px + r01 * py + r02 * pz, r10 * px + r11 * py + r12 * pz, r20 * px + r21 * py + r22 * pz,
+                math.atan2(cy, cx))
 
     def snapshot(self) -> np.ndarray:
         """The full MuJoCo qpos (pictures)."""

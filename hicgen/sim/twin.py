@@ -83,10 +83,33 @@ class _Ids:
     frictionloss: np.ndarray  # view of model.dof_frictionloss
     efc_direct: bool        # elliptic cones, condim 3 everywhere: contact forces read from efc_force
     table_axes_world: bool  # ws_R_table is exactly I: the ws force vectors are the world ones (no product)
+    body_mass: np.ndarray   # view of model.body_mass (a perturbation may change a mass at reset)
+    pair_kind: list         # [g1][g2] -> the class of a contact of geoms g1, g2 (_pair_kind)
+    pad_object: list        # [g1][g2] -> True for a pad-object contact (either order)
 
 
 _IDS: "weakref.WeakKeyDictionary[mujoco.MjModel, _Ids]" = weakref.WeakKeyDictionary()
 _FN_F1_F2 = np.arange(3)  # the three efc rows of an elliptic condim-3 contact: normal, two frictional
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+def _pair_kind(model: mujoco.MjModel, pad, obj: int, table: int, links) -> list:
+    """[g1][g2] -> what contact_sums does with a contact of geom1 g1, geom2 g2: +-1.0 pad on the object,
+    +-2.0 pad on the table (the sign: + when geom2 is the object / table, the frame's normal pointing at
+    it), the robot body id (int) of a link capsule on the table, None for a contact it ignores."""
+    def kind(g1, g2):
+        if g1 in pad or g2 in pad:
+            if g2 == obj or g1 == obj:
+                return 1.0 if g2 == obj else -1.0
+            if g1 == table or g2 == table:
+                return 2.0 if g2 == table else -2.0
+            return None
+        if g1 == table or g2 == table:
+            link = g1 if g2 == table else g2
+            if link in links:
+                return int(model.geom_bodyid[link])
+        return None
+    return [[kind(g1, g2) for g2 in range(model.ngeom)] for g1 in range(model.ngeom)]
 
 
 def _ids(model: mujoco.MjModel) -> _Ids:
@@ -99,17 +122,22 @@ def _ids(model: mujoco.MjModel) -> _Ids:
         if model.body_dofnum[obj] != 3:
             raise ValueError(f"body {OBJECT_BODY!r}: expected 3 planar dofs (x, y, yaw), has {model.body_dofnum[obj]}")
         mu, r_yaw = model.numeric(OBJECT_FRICTION_NUMERIC).data
+        pads = frozenset(gid(g) for g in PAD_CONTACT_GEOMS)
         R = np.zeros(9)
         mujoco.mju_quat2Mat(R, model.geom_quat[gid(TABLE_GEOM)])
         R = R.reshape(3, 3)
-        ids = _Ids(pad=frozenset(gid(g) for g in PAD_CONTACT_GEOMS), obj_geom=gid(OBJECT_GEOM),
-                   table_geom=gid(TABLE_GEOM), link_geoms=links, obj_body=obj,
+        og, tg, ng = gid(OBJECT_GEOM), gid(TABLE_GEOM), model.ngeom
+        ids = _Ids(pad=pads, obj_geom=og,
+                   table_geom=tg, link_geoms=links, obj_body=obj,
                    obj_dof=int(model.body_dofadr[obj]), mu=float(mu), r_yaw=float(r_yaw), ws_R_table=R,
                    g_n=-float(model.opt.gravity @ R[:, 2]), frictionloss=model.dof_frictionloss,
                    efc_direct=bool(model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and np.all(model.pair_dim == 3)
                                    and np.all(model.geom_condim[model.geom_contype != 0] == 3)
                                    and np.all(model.geom_condim[model.geom_conaffinity != 0] == 3)),
-                   table_axes_world=bool(np.array_equal(R, np.eye(3))))
+                   table_axes_world=bool(np.array_equal(R, np.eye(3))), body_mass=model.body_mass,
+                   pair_kind=_pair_kind(model, pads, og, tg, links),
+                   pad_object=[[(g1 == og and g2 in pads) or (g2 == og and g1 in pads) for g2 in range(ng)]
+                               for g1 in range(ng)])
         _IDS[model] = ids
     return ids
 
@@ -126,82 +154,86 @@ def _frame_forces(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids", rows:
     return out
 
 
-def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
-    """Contact forces of the current contact set (those of the last mj_forward / mj_step)."""
-    ids = _ids(model)
+def contact_sums(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids | None" = None) -> tuple:
+    """The contact forces as plain floats: (hand_object, hand_table, object_table, links_table, hand_object_ws
+    (3-tuple), hand_table_ws (3-tuple), table_normal); contact_forces() is this as a ContactForces. Each
+    contact's class comes from a geom-pair table built once per model (_Ids.pair_kind); no contact: the
+    constant sums of an empty set."""
+    ids = ids or _ids(model)
+    weight = float(ids.body_mass[ids.obj_body]) * ids.g_n
+    if not data.ncon:  # the sums of the loop below over no contact, as the same float expressions
+        return 0.0, 0.0, max(0.0, weight - 0.0), 0.0, _ZERO3, _ZERO3, weight + 0.0
     hand_object = hand_table = 0.0
     f_ho, f_ht = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]  # world axes
     per_link: dict[int, float] = {}
-    obj, table, pad, links = ids.obj_geom, ids.table_geom, ids.pad, ids.link_geoms
-    con = data.contact
+    con, kind_of = data.contact, ids.pair_kind
     rows, kinds = [], []
-    for i, (g1, g2) in enumerate(con.geom.tolist() if data.ncon else ()):
-        if g1 in pad or g2 in pad:
-            if g2 == obj or g1 == obj:
-                rows.append(i)
-                kinds.append(1.0 if g2 == obj else -1.0)  # the force acts on geom2 along the frame
-            elif g1 == table or g2 == table:
-                rows.append(i)
-                kinds.append(2.0 if g2 == table else -2.0)
-        elif g1 == table or g2 == table:
-            link = g1 if g2 == table else g2
-            if link in links:
-                rows.append(i)
-                kinds.append(int(model.geom_bodyid[link]))
+    for i, (g1, g2) in enumerate(con.geom.tolist()):
+        kind = kind_of[g1][g2]
+        if kind is not None:
+            rows.append(i)
+            kinds.append(kind)
     if rows:
-        frames = con.frame[rows].tolist()
-        for frame, kind, (fn, f1, f2) in zip(frames, kinds, _frame_forces(model, data, ids, rows)):
+        frames = con.frame.tolist()
+        for i, kind, (fn, f1, f2) in zip(rows, kinds, _frame_forces(model, data, ids, rows)):
             if isinstance(kind, float):  # +-1: pad on the object, +-2: pad on the table (sign: geom2 is it)
                 f, sign = (f_ho, kind) if abs(kind) == 1.0 else (f_ht, kind / 2.0)
                 if abs(kind) == 1.0:
                     hand_object += fn
                 else:
                     hand_table += fn
-                n0, n1, n2, t0, t1, t2, u0, u1, u2 = frame
+                n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[i]
                 f[0] += sign * (fn * n0 + f1 * t0 + f2 * u0)
                 f[1] += sign * (fn * n1 + f1 * t1 + f2 * u1)
                 f[2] += sign * (fn * n2 + f1 * t2 + f2 * u2)
             else:
                 per_link[kind] = per_link.get(kind, 0.0) + fn
-    weight = float(model.body_mass[ids.obj_body]) * ids.g_n
-    f_ho, f_ht = np.array(f_ho), np.array(f_ht)
     if ids.table_axes_world:  # R = I exactly: R^T f = f and f . R[:, 2] = f_z, bit for bit (no product)
-        object_table, ws_ho, ws_ht = max(0.0, weight - float(f_ho[2])), f_ho, f_ht
+        object_table, ws_ho, ws_ht = max(0.0, weight - f_ho[2]), tuple(f_ho), tuple(f_ht)
     else:
-        object_table = max(0.0, weight - float(f_ho @ ids.ws_R_table[:, 2]))
-        ws_ho, ws_ht = ids.ws_R_table.T @ f_ho, ids.ws_R_table.T @ f_ht
-    return ContactForces(hand_object=max(0.0, hand_object), hand_table=max(0.0, hand_table), object_table=object_table,
-                         links_table=max(per_link.values(), default=0.0), hand_object_ws=ws_ho, hand_table_ws=ws_ht,
-                         table_normal=weight + hand_object)
+        a_ho, a_ht = np.array(f_ho), np.array(f_ht)
+        object_table = max(0.0, weight - float(a_ho @ ids.ws_R_table[:, 2]))
+        ws_ho, ws_ht = tuple((ids.ws_R_table.T @ a_ho).tolist()), tuple((ids.ws_R_table.T @ a_ht).tolist())
+    return (max(0.0, hand_object), max(0.0, hand_table), object_table, max(per_link.values(), default=0.0),
+            ws_ho, ws_ht, weight + hand_object)
 
 
-def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+def contact_forces(model: mujoco.MjModel, data: mujoco.MjData) -> ContactForces:
+    """Contact forces of the current contact set (those of the last mj_forward / mj_step)."""
+    ho, ht, ot, lt, ws_ho, ws_ht, normal = contact_sums(model, data)
+    return ContactForces(hand_object=ho, hand_table=ht, object_table=ot, links_table=lt,
+                         hand_object_ws=np.array(ws_ho), hand_table_ws=np.array(ws_ht), table_normal=normal)
+
+
+def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids | None" = None) -> float:
     """N on the table under the object: m g + the pad-object normal forces (the object's top face is
     parallel to the table, so the contact normals are the table normal; = contact_forces().object_table
     up to the friction forces' projection on a tilted contact)."""
-    ids = _ids(model)
-    n = float(model.body_mass[ids.obj_body]) * ids.g_n
+    ids = ids or _ids(model)
+    n = float(ids.body_mass[ids.obj_body]) * ids.g_n
     if data.ncon:
-        obj, pad = ids.obj_geom, ids.pad
-        rows = [i for i, (g1, g2) in enumerate(data.contact.geom.tolist())
-                if (g1 == obj and g2 in pad) or (g2 == obj and g1 in pad)]
+        pad_object = ids.pad_object
+        rows = [i for i, (g1, g2) in enumerate(data.contact.geom.tolist()) if pad_object[g1][g2]]
         if rows:
             n += sum(f[0] for f in _frame_forces(model, data, ids, rows))
     return n
 
 
-def set_table_friction(model: mujoco.MjModel, normal_force: float) -> None:
+def set_table_friction(model: mujoco.MjModel, normal_force: float, ids: "_Ids | None" = None) -> None:
     """Object planar-joint frictionloss for a normal force N on the table: mu N (x, y), mu N r (yaw)."""
-    ids = _ids(model)
+    ids = ids or _ids(model)
     f, fl, a = ids.mu * max(0.0, float(normal_force)), ids.frictionloss, ids.obj_dof
     fl[a] = fl[a + 1] = f
     fl[a + 2] = f * ids.r_yaw
 
 
-def physics_step(model: mujoco.MjModel, data: mujoco.MjData, table_normal: float | None = None) -> None:
+def physics_step(model: mujoco.MjModel, data: mujoco.MjData, table_normal: float | None = None,
+                 ids: "_Ids | None" = None) -> None:
     """One mj_step with the table friction set from the last step's actual normal force (Coulomb);
-    table_normal: that force when already known for this state (contact_forces(model, data).table_normal)."""
-    set_table_friction(model, table_normal_force(model, data) if table_normal is None else table_normal)
+    table_normal: that force when already known for this state (contact_forces(model, data).table_normal);
+    ids: _ids(model) when the caller holds it."""
+    ids = ids or _ids(model)
+    set_table_friction(model, table_normal_force(model, data, ids) if table_normal is None else table_normal, ids)
     mujoco.mj_step(model, data)
 
 

@@ -29,6 +29,8 @@ def columns(n: int, bodies: tuple[str, ...]) -> dict[str, tuple[int, ...]]:
     cols = {"t": (), "phase": (), "status": (), "latched": (),
             "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
             "q": (n,), "tau": (n,), "ws_F": (3,), "x": (6,), "ref": (24,)}
+    # the saved order (the row's order is truth_columns')
+    cols.update({k: truth[k] for k in ("q_true", "b_p_E", "b_R_E", "F_hand_object_ws", "F_hand_table_ws", "object_ws")})
     cols.update({k: v for k, v in truth.items() if k not in cols})
     return cols
 
