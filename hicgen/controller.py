@@ -17,6 +17,7 @@ from __future__ import annotations
 import ctypes as ct
 import hashlib
 import json
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -143,7 +144,19 @@ class Diagnostics(dict):
 
 class DiagnosticsView:
     """Live numpy views into one diagnostics struct (refreshed by FastStep.read): vector fields are
-    arrays, scalar fields read as numbers; d.ws_F or d["ws_F"]."""
+    arrays, scalar fields read as numbers; d.ws_F or d["ws_F"]. The views are instance attributes and the
+    scalars properties reading the struct's field (ctypes gives the same int / float as the view's element),
+    so per-tick reads go through no __getattr__."""
+
+    _classes: dict = {}  # struct type -> its DiagnosticsView subclass with one property per scalar field
+
+    def __new__(cls, struct: ct.Structure):
+        sub = cls._classes.get(type(struct))
+        if sub is None:
+            scalars = [name for name, ctype in type(struct)._fields_ if not issubclass(ctype, ct.Array)]
+            sub = cls._classes[type(struct)] = type(cls.__name__, (cls,), {
+                name: property(operator.attrgetter(f"_struct.{name}")) for name in scalars})
+        return object.__new__(sub)
 
     def __init__(self, struct: ct.Structure):
         self._struct, self._views, self._scalar = struct, {}, {}
@@ -155,6 +168,8 @@ class DiagnosticsView:
             view = np.frombuffer(struct, dtype=dtype, count=count, offset=getattr(type(struct), name).offset)
             self._views[name] = view
             self._scalar[name] = not is_array
+            if is_array:
+                self.__dict__[name] = view
 
     def __getattr__(self, name):
         try:
