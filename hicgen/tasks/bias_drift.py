@@ -67,7 +67,12 @@ def follow(every: int = 10):
 
     def tick(t, m, ctx):
         s = ctx.vars.get(KEY)
-        if s is None or not s["rate"].any() or ctx.t < s["next"]:
+        if s is None or ctx.t < s["next"]:
+            return
+        drifts = s.get("drifts")  # whether a drift was found, asked of the rate once
+        if drifts is None:
+            drifts = s["drifts"] = bool(s["rate"].any())
+        if not drifts:
             return
         theta = s["theta"].copy()
         theta[4:7] += s["rate"] * (ctx.t - s["t0"])
