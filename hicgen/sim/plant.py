@@ -167,6 +167,8 @@ class TwinPlant:
         self._xpos, self._xmat = d.xpos, d.xmat
         # live views (rows) of what write_truth copies: E's position and rotation, the object's pose, the links
         self._obj_views = (d.xpos[self.obj], d.xmat[self.obj])
+        self._ft_view = None if self._ft is None else d.sensordata[self._ft]  # force and torque, adjacent
+        self._q_view = d.qpos[self._qs] if isinstance(self._qs, slice) else None
         # what write_truth copies after its computed head: q (a view when the joints are a slice), E's position
         # and rotation, the tracked links
         self._truth_views = ((d.qpos[self._qs],) if isinstance(self._qs, slice) else ()) + (
@@ -187,7 +189,8 @@ class TwinPlant:
 
     def read(self) -> Measurement:
         self.w_true = self._w_true()
-        m = Measurement(self.t, self._qpos[self._qs].copy(), self.sensor.read(self.w_true))
+        q = self._q_view.copy() if self._q_view is not None else self._qpos[self._qs]
+        m = Measurement(self.t, q, self.sensor.read(self.w_true))
         for pert in self.perturbations:
             m = pert.on_measure(self, m)
         return m
@@ -229,9 +232,9 @@ class TwinPlant:
         np.concatenate(views, out=out[TRUTH_SCALARS:])
 
     def _w_true(self) -> np.ndarray:
+        if self._ft_view is not None:  # force and torque adjacent in sensordata: one negated view
+            return np.negative(self._ft_view)
         s = self._sens
-        if self._ft is not None:  # force and torque adjacent in sensordata: one negated slice
-            return -s[self._ft]
         return twin.ft_reading_to_w_meas(s[self.f_adr], s[self.t_adr])
 
     def object_ws(self) -> np.ndarray:

@@ -146,6 +146,9 @@ def _frame_forces(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids", rows:
     """[fn, f1, f2] of those contacts in their frames, as mj_contactForce gives them; read straight
     from efc_force when the cone is elliptic and every contact has condim 3 (stored in that order)."""
     if ids.efc_direct:
+        if data.nefc <= 256:  # a few contacts' worth: the whole efc_force as floats, sliced (no gather)
+            efc, adr = data.efc_force.tolist(), data.contact.efc_address.tolist()
+            return [efc[adr[i]:adr[i] + 3] for i in rows]
         return data.efc_force[data.contact.efc_address[rows][:, None] + _FN_F1_F2].tolist()
     f6, out = np.zeros(6), []
     for i in rows:
@@ -160,7 +163,7 @@ def contact_sums(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids | None" 
     contact's class comes from a geom-pair table built once per model (_Ids.pair_kind); no contact: the
     constant sums of an empty set."""
     ids = ids or _ids(model)
-    weight = float(ids.body_mass[ids.obj_body]) * ids.g_n
+    weight = ids.body_mass.item(ids.obj_body) * ids.g_n
     if not data.ncon:  # the sums of the loop below over no contact, as the same float expressions
         return 0.0, 0.0, max(0.0, weight - 0.0), 0.0, _ZERO3, _ZERO3, weight + 0.0
     hand_object = hand_table = 0.0
@@ -210,7 +213,7 @@ def table_normal_force(model: mujoco.MjModel, data: mujoco.MjData, ids: "_Ids | 
     parallel to the table, so the contact normals are the table normal; = contact_forces().object_table
     up to the friction forces' projection on a tilted contact)."""
     ids = ids or _ids(model)
-    n = float(ids.body_mass[ids.obj_body]) * ids.g_n
+    n = ids.body_mass.item(ids.obj_body) * ids.g_n
     if data.ncon:
         pad_object = ids.pad_object
         rows = [i for i, (g1, g2) in enumerate(data.contact.geom.tolist()) if pad_object[g1][g2]]
