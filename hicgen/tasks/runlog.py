@@ -7,6 +7,9 @@ the phase table and run metadata, and loadable back."""
 from __future__ import annotations
 
 import json
+import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -91,9 +94,9 @@ class RunLog:
         path = Path(path)
         a = self.arrays()
         names = np.array(phase_names, dtype=str)
-        np.savez_compressed(path, **a.cols, phase_names=names,
+        save_npz(path, dict(**a.cols, phase_names=names,
                             phase_name=names[a.cols["phase"]] if len(names) else np.array([], str),
-                            F_contact=a.cols["F_hand_object"], meta=np.array(json.dumps(meta, allow_nan=False)))
+                            F_contact=a.cols["F_hand_object"], meta=np.array(json.dumps(meta, allow_nan=False))))
         return path
 
     @staticmethod
@@ -103,6 +106,35 @@ class RunLog:
             data.phase_names = [str(s) for s in z["phase_names"]]
             data.meta = json.loads(str(z["meta"]))
         return data
+
+
+def save_npz(path: str | Path, arrays: dict, level: int = 1, store_above: float = 0.8, sample_rows: int = 128,
+             blocks: int = 16) -> None:
+    """An .npz as np.savez_compressed writes it (a zip of .npy members, read back by np.load) with each member
+    deflated (zlib level `level`) only when that pays: an array whose sampled rows (`blocks` runs of
+    `sample_rows` rows spread over it) deflate to more than `store_above` of their size is stored as is. The noisy float columns (q, tau, q_true, the
+    poses: ~70 % of the bytes, ~0.8 s of a 37 s log's 1 s at level 6) shrink 10-20 % deflated; the rest
+    (reference, phase names, forces off contact) shrink 4-100x."""
+    with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED, compresslevel=level, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            value = np.asanyarray(value)
+            member = name + ".npy"
+            if _deflate_pays(value, store_above, sample_rows, blocks):
+                fid = zf.open(member, "w", force_zip64=True)
+            else:
+                info = zipfile.ZipInfo(member, date_time=time.localtime(time.time())[:6])
+                info.compress_type = zipfile.ZIP_STORED
+                fid = zf.open(info, "w", force_zip64=True)
+            with fid:
+                np.lib.format.write_array(fid, value, allow_pickle=False)
+
+
+def _deflate_pays(a: np.ndarray, store_above: float, sample_rows: int, blocks: int) -> bool:
+    if a.dtype.kind != "f" or a.ndim == 0 or len(a) < blocks * sample_rows:
+        return True
+    starts = np.linspace(0, len(a) - sample_rows, blocks).astype(int)
+    sample = np.concatenate([a[i:i + sample_rows] for i in starts]).tobytes()
+    return len(zlib.compress(sample, 1)) <= store_above * len(sample)
 
 
 class LogData:
