@@ -65,7 +65,10 @@ class Runner:
         wall = time.perf_counter()
         plant, ctx = self.plant, self.ctx
         plant.reset(q0)
-        self.log = RunLog(len(np.asarray(q0)), tuple(plant.truth().b_p_bodies))
+        # room for every phase running to its timeout once (np.zeros: pages never written cost nothing), so
+        # the log does not grow by copies in the loop; a goto loop past it still doubles the log
+        ticks = sum(max(1, int(round(p.timeout / self.dt))) for p in self.phases)
+        self.log = RunLog(len(np.asarray(q0)), tuple(plant.truth().b_p_bodies), capacity=min(max(4096, ticks + 1), 1 << 18))
         ctx.vars.update(getattr(self.task, "vars", {}) or {})
         self.step.read()
         status, failure, error = "completed", None, None
