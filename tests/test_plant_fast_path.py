@@ -103,3 +103,27 @@ def test_block_drawn_sensor_noise_is_the_per_reading_stream(params):
             state = raw if state is None else state + beta * (raw - state)
             raw = state
         assert np.array_equal(sensor.read(w_true), raw), i
+
+
+def test_the_log_row_from_truth_parts_equals_the_row_from_the_truth(pressing):
+    """RunLog.record_plant (the twin's truth_parts: one tuple, one concatenate) writes the row RunLog.record
+    writes from the Truth, bit for bit, while the hand presses on the object."""
+    from types import SimpleNamespace
+
+    from hicgen.tasks.runlog import RunLog
+
+    plant, tick = pressing
+    bodies = tuple(plant.bodies)
+    fast, plain = RunLog(len(plant.qadr), bodies, capacity=8), RunLog(len(plant.qadr), bodies, capacity=8)
+    rng = np.random.default_rng(3)
+    for k in range(50):
+        tick()
+        m = plant.read()
+        tau, ref = rng.normal(size=len(plant.qadr)), rng.normal(size=24)
+        d = SimpleNamespace(latched=k % 3, ws_F=rng.normal(size=3), x=rng.normal(size=6))
+        fast.record_plant(k % 5, m, tau, 7 * k, d.latched, d.ws_F, d.x, ref, plant)
+        plain.record(k % 5, m, tau, 7 * k, d, ref, plant.truth())
+        plant.step()
+    assert fast.rows[:fast.k].tobytes() == plain.rows[:plain.k].tobytes()
+    a, b = fast.arrays(), plain.arrays()
+    assert list(a.cols) == list(b.cols) and a.F_hand_object.min() > 1.0

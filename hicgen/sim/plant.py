@@ -72,7 +72,7 @@ TRACKED_FRAMES = {"null_space_position": "null_space.position_frame"}
 def truth_columns(n: int, bodies: Sequence[str]) -> dict[str, tuple[int, ...]]:
     """A Truth as flat log columns, name -> per-tick shape in row order (hicgen.tasks.runlog): first what is
     computed per tick (t, the contact forces F_*, the ws force vectors, object_ws), then what MjData holds
-    (q_true, b_p_E, b_R_E row-major, b_p_<tracked link>): TwinPlant.write_truth writes each part in one go.
+    (q_true, b_p_E, b_R_E row-major, b_p_<tracked link>): TwinPlant.truth_parts gives each part in one go.
     (Truth's qd, tau_applied and w_true are not logged: no gate or plot reads them.)"""
     cols = {"t": (), "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
             "F_hand_object_ws": (3,), "F_hand_table_ws": (3,), "object_ws": (4,),
@@ -165,12 +165,12 @@ class TwinPlant:
         d = self.data
         self._qpos, self._qvel, self._ctrl, self._sens = d.qpos, d.qvel, d.ctrl, d.sensordata
         self._xpos, self._xmat = d.xpos, d.xmat
-        # live views (rows) of what write_truth copies: E's position and rotation, the object's pose, the links
+        # live views (rows; mj_step updates them in place): the object's pose (object_ws), the F/T reading, q
         self._obj_views = (d.xpos[self.obj], d.xmat[self.obj])
-        self._ft_view = None if self._ft is None else d.sensordata[self._ft]  # force and torque, adjacent
+        self._ft_view = None if self._ft is None else d.sensordata[self._ft]  # force and torque adjacent
         self._q_view = d.qpos[self._qs] if isinstance(self._qs, slice) else None
-        # what write_truth copies after its computed head: q (a view when the joints are a slice), E's position
-        # and rotation, the tracked links
+        # the MjData part of truth_parts, after its computed head: q (a view when the joints are a slice), E's
+        # position and rotation, the tracked links
         self._truth_views = ((d.qpos[self._qs],) if isinstance(self._qs, slice) else ()) + (
             d.xpos[self.e_body], d.xmat[self.e_body], *(d.xpos[bid] for bid in self.bodies.values()))
         self._ids = twin._ids(self.model)
@@ -222,13 +222,19 @@ class TwinPlant:
                      self._object_ws(P[1], self._xmat[self.obj]), self.w_true)
 
     # --- twin extras (not in the protocol: what a simulator also knows) --------------------------
-    def write_truth(self, out: np.ndarray) -> None:
-        """flatten_truth(self.truth(), ...) without building the Truth: straight from MjData into out (a log
-        row's truth part, truth_columns order): the computed head as one tuple, the MjData views bound at reset
-        as one concatenate; tests/test_plant_fast_path.py checks the two agree bit for bit."""
+    def truth_parts(self) -> tuple[tuple, tuple]:
+        """The truth as a log row takes it (truth_columns order), without building the Truth: its computed head
+        (TRUTH_SCALARS floats: t, the contact forces, object_ws) and the MjData views bound at reset (q, E's
+        pose, the tracked links) it continues with; takes the contact forces' table normal for the next step."""
         ho, ht, ot, lt, ws_ho, ws_ht, self._table_normal = twin.contact_sums(self.model, self.data, self._ids)
-        out[0:TRUTH_SCALARS] = (self.t, ho, ht, ot, lt) + ws_ho + ws_ht + self._object_ws_tuple(*self._obj_views)
-        views = self._truth_views if isinstance(self._qs, slice) else (self._qpos[self._qs], *self._truth_views)
+        head = (self.t, ho, ht, ot, lt) + ws_ho + ws_ht + self._object_ws_tuple(*self._obj_views)
+        return head, self._truth_views if isinstance(self._qs, slice) else (self._qpos[self._qs], *self._truth_views)
+
+    def write_truth(self, out: np.ndarray) -> None:
+        """flatten_truth(self.truth(), ...) without building the Truth, from truth_parts();
+        tests/test_plant_fast_path.py checks the two agree bit for bit."""
+        head, views = self.truth_parts()
+        out[0:TRUTH_SCALARS] = head
         np.concatenate(views, out=out[TRUTH_SCALARS:])
 
     def _w_true(self) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The typed run log: one row per control tick in a preallocated float matrix (doubling when full):
-the controller's side (phase, status, q, tau, diagnostics, reference) written by one concatenate, the
-plant's Truth by the plant itself when it can (TwinPlant.write_truth: no Truth object per tick) or
-flattened from its Truth; named columns are views into it; saved to .npz (one array per field), with
+the controller's side (phase, status, q, tau, diagnostics, reference) and the plant's Truth, given by the
+plant itself when it can (TwinPlant.truth_parts: no Truth object per tick; the row then written by one
+tuple and one concatenate) or flattened from its Truth; named columns are views into it; saved to .npz (one array per field), with
 the phase table and run metadata, and loadable back."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hicgen.sim.plant import flatten_truth, truth_columns
+from hicgen.sim.plant import TRUTH_SCALARS, flatten_truth, truth_columns
 from hicgen.tasks.blocks import F, S, X, XD, XDD
 
 # Integer fields, stored exactly in the float row (uint32 status words fit in a double).
@@ -42,15 +42,26 @@ class RunLog:
     def __init__(self, n: int, bodies: tuple[str, ...], capacity: int = 4096):
         self.n, self.bodies = n, tuple(bodies)
         self.spec = columns(n, self.bodies)
-        # row layout: the controller's side, then the plant's truth as one contiguous block
+        # row layout: the scalars (the controller's phase, status, latched, then the truth's computed head:
+        # t, the forces, object_ws), then the arrays (the controller's q, tau, ws_F, x, ref, then the truth's
+        # MjData part): a twin's row is written by one tuple and one concatenate (record_plant)
+        truth = truth_columns(n, self.bodies)
+        sizes = {name: int(np.prod(shape)) if shape else 1 for name, shape in self.spec.items()}
+        head, size = [], 0
+        for name in truth:
+            if size == TRUTH_SCALARS:
+                break
+            head.append(name)
+            size += sizes[name]
+        tail = [name for name in truth if name not in head]
         self.offsets, i = {}, 0
-        for name in (*CONTROLLER, *truth_columns(n, self.bodies)):
-            shape = self.spec[name]
-            size = int(np.prod(shape)) if shape else 1
-            self.offsets[name] = (i, i + size)
-            i += size
+        for name in (*CONTROLLER[:3], *head, *CONTROLLER[3:], *tail):
+            self.offsets[name] = (i, i + sizes[name])
+            i += sizes[name]
         self.width = i
-        self.head = self.offsets["ref"][1]  # row[:head] controller, row[head:] truth
+        self.scalars = 3 + TRUTH_SCALARS   # row[:scalars]: phase, status, latched, the truth's head
+        self.tail = self.offsets["ref"][1]  # row[tail:]: the truth's arrays
+        self._truth = np.empty(self.width - self.tail + TRUTH_SCALARS)  # a flattened Truth (record)
         self.k = 0
         self.rows = np.zeros((capacity, self.width))
 
@@ -61,23 +72,24 @@ class RunLog:
         self.k = k + 1
         return self.rows[k]
 
-    def _controller(self, row, phase, m, tau, status, latched, ws_F, x, ref) -> None:
-        row[0:3] = (phase, status, latched)
-        np.concatenate((m.q, tau, ws_F, x, ref), out=row[3:self.head])
-
     def record(self, phase: int, m, tau, status: int, d, ref, truth) -> None:
         """One tick: the measurement m, the controller's output and diagnostics d, the reference and the
         plant's Truth at the same instant."""
-        row = self._row()
-        self._controller(row, phase, m, tau, status, d.latched, d.ws_F, d.x, ref)
-        flatten_truth(truth, self.bodies, row[self.head:])
+        row, flat = self._row(), self._truth
+        flatten_truth(truth, self.bodies, flat)
+        row[0:3] = (phase, status, d.latched)
+        row[3:self.scalars] = flat[:TRUTH_SCALARS]
+        np.concatenate((m.q, tau, d.ws_F, d.x, ref), out=row[self.scalars:self.tail])
+        row[self.tail:] = flat[TRUTH_SCALARS:]
 
     def record_plant(self, phase: int, m, tau, status: int, latched: int, ws_F, x, ref, plant) -> None:
-        """record() with the truth written by the plant into the row (plant.write_truth(out), the layout of
-        hicgen.sim.plant.truth_columns) and the diagnostics as values (latched) and live views (ws_F, x)."""
+        """record() with the plant's truth as plant.truth_parts() gives it (its computed head as floats, its
+        arrays as views; hicgen.sim.plant.truth_columns order) and the diagnostics as values (latched) and live
+        views (ws_F, x)."""
         row = self._row()
-        self._controller(row, phase, m, tau, status, latched, ws_F, x, ref)
-        plant.write_truth(row[self.head:])
+        head, views = plant.truth_parts()
+        row[0:self.scalars] = (phase, status, latched) + head
+        np.concatenate((m.q, tau, ws_F, x, ref) + views, out=row[self.scalars:])
 
     def arrays(self) -> "LogData":
         rows = self.rows[: self.k]
