@@ -75,7 +75,11 @@ class FTSensor:
         raw = w_true + self.bias
         if self._drifts:  # + 0 * t changes no reading: skipped
             raw += self.drift * (self.k * self.dt)
-        raw += self._next_noise()
+        i = self._i  # self._next_noise(), inline
+        if i == len(self._noise):
+            self._noise, i = self.rng.standard_normal((self.NOISE_BLOCK, 6)) * self.std, 0
+        self._i = i + 1
+        raw += self._noise[i]
         self.k += 1
         if self.limit is not None:  # = np.clip(raw, -limit, limit), without its dispatch cost
             np.minimum(np.maximum(raw, self._neg_limit, out=raw), self.limit, out=raw)
