@@ -211,12 +211,12 @@ class Hic:
     mode = "hic"
 
     def start(self, ctx, m):
-        pose, force, s = self.pose.start(ctx), self.force.start(ctx), np.asarray(self.select, float)
+        pose, force = self.pose.start(ctx), self.force.start(ctx)
+        s0, s1, s2 = np.asarray(self.select, float).tolist()
 
         def tick(t, m, ctx, ref):
             pose(t, ref)
-            ref[F] = (0.0, 0.0, force(t))
-            ref[S] = s
+            ref[18:24] = (0.0, 0.0, force(t), s0, s1, s2)  # F, S
         return tick
 
 
