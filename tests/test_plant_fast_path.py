@@ -127,3 +127,21 @@ def test_the_log_row_from_truth_parts_equals_the_row_from_the_truth(pressing):
     assert fast.rows[:fast.k].tobytes() == plain.rows[:plain.k].tobytes()
     a, b = fast.arrays(), plain.arrays()
     assert list(a.cols) == list(b.cols) and a.F_hand_object.min() > 1.0
+
+
+def test_physics_steps_are_physics_step_in_turn(pressing):
+    """twin.physics_steps(n) (what TwinPlant.step runs per control period) leaves the MjData physics_step
+    called n times leaves, bit for bit, with and without a known first table normal."""
+    import copy
+
+    plant, tick = pressing
+    tick()
+    for normal in (None, twin.contact_forces(plant.model, plant.data).table_normal):
+        m1, m2 = copy.copy(plant.model), copy.copy(plant.model)
+        d1, d2 = copy.copy(plant.data), copy.copy(plant.data)
+        twin.physics_steps(m1, d1, 10, normal)
+        twin.physics_step(m2, d2, normal)
+        for _ in range(9):
+            twin.physics_step(m2, d2)
+        assert d1.ncon > 0 and d1.qpos.tobytes() == d2.qpos.tobytes() and d1.qvel.tobytes() == d2.qvel.tobytes()
+        assert m1.dof_frictionloss.tobytes() == m2.dof_frictionloss.tobytes()

@@ -204,10 +204,7 @@ class TwinPlant:
     def step(self) -> None:
         # the first physics step reuses the table's normal force of the truth taken at this state, if any
         normal, self._table_normal = self._table_normal, None
-        m, d, ids = self.model, self.data, self._ids
-        for _ in range(self.decimation):
-            twin.physics_step(m, d, normal, ids)
-            normal = None
+        twin.physics_steps(self.model, self.data, self.decimation, normal, self._ids)
         self.k += 1
         self.t = self.k * self.control_dt
 

@@ -240,6 +240,21 @@ def physics_step(model: mujoco.MjModel, data: mujoco.MjData, table_normal: float
     mujoco.mj_step(model, data)
 
 
+def physics_steps(model: mujoco.MjModel, data: mujoco.MjData, n: int, table_normal: float | None = None,
+                  ids: "_Ids | None" = None) -> None:
+    """n physics_step calls in turn (table_normal for the first one only), what they look up bound once:
+    the same friction values, the same mj_step calls (a control period of n physics steps)."""
+    ids = ids or _ids(model)
+    fl, a, mu, r_yaw, step = ids.frictionloss, ids.obj_dof, ids.mu, ids.r_yaw, mujoco.mj_step
+    for _ in range(n):
+        normal = table_normal_force(model, data, ids) if table_normal is None else table_normal
+        table_normal = None
+        f = mu * max(0.0, float(normal))  # = set_table_friction(model, normal, ids)
+        fl[a] = fl[a + 1] = f
+        fl[a + 2] = f * r_yaw
+        step(model, data)
+
+
 def robot_joint_ids(model: mujoco.MjModel) -> np.ndarray:
     """Ids of the robot's joints (every joint not on the object), in URDF order."""
     obj = model.body(OBJECT_BODY).id
