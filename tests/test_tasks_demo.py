@@ -54,3 +54,13 @@ def test_scenarios_fail_when_a_gate_outcome_differs_from_its_expectation(tmp_pat
     assert cli.main(["scenarios", "--config", str(CONFIG), "--out", str(tmp_path)]) == 1
     rows = strict_json(tmp_path / "scenarios.json")
     assert rows[0]["gates_failed"] == ["force_max_over_damage_limit"] and not rows[0]["as_expected"]
+
+
+def test_the_demo_runs_keep_every_core_busy_to_their_last_wave():
+    """processes(): the fewest workers (one a core at least) whose last wave of runs still has a run for every
+    core (7 runs on 2 cores: waves of 4 and 3, not a 7th run alone on one core)."""
+    assert [demo.processes(n, 2) for n in range(1, 9)] == [1, 2, 3, 2, 3, 2, 4, 2]
+    assert demo.processes(7, 1) == 1 and demo.processes(3, 8) == 3
+    groups = [j.group for j in demo.dispatch_order([
+        demo.Job(label, group, None) for label, group in (("s0", "seeds"), ("s1", "seeds"), ("h", "300hz"), ("w", "wipe"))])]
+    assert groups == ["300hz", "wipe", "seeds", "seeds"]

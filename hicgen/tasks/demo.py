@@ -122,12 +122,30 @@ def _drawer(args):
     return draw_job(*args)
 
 
+def processes(n_jobs: int, cores: int | None = None) -> int:
+    """Worker processes for n_jobs runs of about the same length on `cores` cores: the fewest (at least one a
+    core) whose last wave of runs still has a run for every core. 7 runs on 2 cores: 4 processes, waves of 4
+    and 3 runs sharing the 2 cores, done in the time of 3.5 runs; 2 processes would leave one core idle
+    for the 7th run (4 runs' time)."""
+    cores = max(1, cores or os.cpu_count() or 1)
+    if n_jobs <= cores:
+        return max(1, n_jobs)
+    return next(p for p in range(cores, n_jobs + 1) if n_jobs % p == 0 or n_jobs % p >= cores)
+
+
+def dispatch_order(job_list: list[Job]) -> list[Job]:
+    """The runs as handed to the workers: the 300 Hz and wipe runs (the longest per simulated second) first,
+    then the seeds, so the last to start are the short ones."""
+    return sorted(job_list, key=lambda j: j.group == "seeds")
+
+
 def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None = None) -> list[dict]:
     """Every job, in parallel over the cores (fork: the setup is inherited, never pickled): the runs first
-    (they pack on the cores), then their plots and pictures (drawn from the saved logs)."""
+    (they pack on the cores: processes(), dispatch_order()), then their plots and pictures (drawn from the
+    saved logs). workers: the number of processes (default processes(len(job_list)))."""
     global _SETUP
     _SETUP = setup
-    workers = min(len(job_list), workers or os.cpu_count() or 1)
+    workers = min(len(job_list), workers or processes(len(job_list)))
     def drawings(done):
         return [(j, what, out) for j, r in zip(job_list, done) if r["log"]
                 for what, wanted in (("plots", j.plots), ("picture", j.render)) if wanted]
@@ -138,7 +156,9 @@ def run_jobs(setup: Setup, job_list: list[Job], out: Path, workers: int | None =
         drawn = [draw_job(*d) for d in draws]
     else:
         with mp.get_context("fork").Pool(workers) as pool:
-            done = pool.map(_worker, [(j, out) for j in job_list], chunksize=1)
+            order = dispatch_order(job_list)
+            by_job = dict(zip((j.label for j in order), pool.map(_worker, [(j, out) for j in order], chunksize=1)))
+            done = [by_job[j.label] for j in job_list]
             draws = drawings(done)
             drawn = pool.map(_drawer, draws, chunksize=1)
     by_label = {r["label"]: r for r in done}
@@ -168,8 +188,9 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
     wall = time.perf_counter()
     setup = Setup.build(cfg, ctrl)
     job_list = jobs(tuple(seeds), params, plant, controller or {}, also_300hz, wipe, plots, render)
-    print(f"{len(job_list)} runs on {min(len(job_list), workers or os.cpu_count() or 1)} processes: "
-          + ", ".join(j.label for j in job_list), flush=True)
+    n_proc = min(len(job_list), workers or processes(len(job_list)))
+    print(f"{len(job_list)} runs on {n_proc} processes ({os.cpu_count()} cores): "
+          + ", ".join(j.label for j in dispatch_order(job_list)), flush=True)
     runs = run_jobs(setup, job_list, out, workers)
     wall = time.perf_counter() - wall  # runs, their plots and the picture
     by_group = {g: [r for r in runs if r["group"] == g] for g in ("seeds", "300hz", "wipe")}
@@ -190,7 +211,7 @@ def run_demo(cfg, ctrl, out, seeds=(0, 1, 2, 3, 4), params: DragToEdgeParams | N
                     loop_wall_s=loop, realtime_factor_loop=sim / loop if loop > 0 else None,
                     drawing_s={r["label"]: r["metrics"].get("drawing_s") for r in runs if r["metrics"].get("drawing_s")},
                     realtime_factor_per_run={r["label"]: r["metrics"].get("realtime_factor") for r in runs},
-                    processes=min(len(job_list), workers or os.cpu_count() or 1)))
+                    processes=n_proc, cores=os.cpu_count()))
     summary["plots"] = [f for r in runs for f in r.pop("plots")]
     summary["pictures"] = next((r["pictures"] for r in runs if r["pictures"]), {})
     for r in runs:
