@@ -1,17 +1,20 @@
 """The typed run log: one row per control tick in a preallocated float matrix (doubling when full):
-the controller's side (phase, status, q, tau, diagnostics, reference) written by one concatenate, the
-plant's Truth by the plant itself when it can (TwinPlant.write_truth: no Truth object per tick) or
-flattened from its Truth; named columns are views into it; saved to .npz (one array per field), with
+the controller's side (phase, status, q, tau, diagnostics, reference) and the plant's Truth, given by the
+plant itself when it can (TwinPlant.truth_parts: no Truth object per tick; the row then written by one
+tuple and one concatenate) or flattened from its Truth; named columns are views into it; saved to .npz (one array per field), with
 the phase table and run metadata, and loadable back."""
 
 from __future__ import annotations
 
 import json
+import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
 
-from hicgen.sim.plant import flatten_truth, truth_columns
+from hicgen.sim.plant import TRUTH_SCALARS, flatten_truth, truth_columns
 from hicgen.tasks.blocks import F, S, X, XD, XDD
 
 # Integer fields, stored exactly in the float row (uint32 status words fit in a double).
@@ -29,6 +32,8 @@ def columns(n: int, bodies: tuple[str, ...]) -> dict[str, tuple[int, ...]]:
     cols = {"t": (), "phase": (), "status": (), "latched": (),
             "F_hand_object": (), "F_hand_table": (), "F_object_table": (), "F_links_table": (),
             "q": (n,), "tau": (n,), "ws_F": (3,), "x": (6,), "ref": (24,)}
+    # the saved order (the row's order is truth_columns')
+    cols.update({k: truth[k] for k in ("q_true", "b_p_E", "b_R_E", "F_hand_object_ws", "F_hand_table_ws", "object_ws")})
     cols.update({k: v for k, v in truth.items() if k not in cols})
     return cols
 
@@ -37,15 +42,26 @@ class RunLog:
     def __init__(self, n: int, bodies: tuple[str, ...], capacity: int = 4096):
         self.n, self.bodies = n, tuple(bodies)
         self.spec = columns(n, self.bodies)
-        # row layout: the controller's side, then the plant's truth as one contiguous block
+        # row layout: the scalars (the controller's phase, status, latched, then the truth's computed head:
+        # t, the forces, object_ws), then the arrays (the controller's q, tau, ws_F, x, ref, then the truth's
+        # MjData part): a twin's row is written by one tuple and one concatenate (record_plant)
+        truth = truth_columns(n, self.bodies)
+        sizes = {name: int(np.prod(shape)) if shape else 1 for name, shape in self.spec.items()}
+        head, size = [], 0
+        for name in truth:
+            if size == TRUTH_SCALARS:
+                break
+            head.append(name)
+            size += sizes[name]
+        tail = [name for name in truth if name not in head]
         self.offsets, i = {}, 0
-        for name in (*CONTROLLER, *truth_columns(n, self.bodies)):
-            shape = self.spec[name]
-            size = int(np.prod(shape)) if shape else 1
-            self.offsets[name] = (i, i + size)
-            i += size
+        for name in (*CONTROLLER[:3], *head, *CONTROLLER[3:], *tail):
+            self.offsets[name] = (i, i + sizes[name])
+            i += sizes[name]
         self.width = i
-        self.head = self.offsets["ref"][1]  # row[:head] controller, row[head:] truth
+        self.scalars = 3 + TRUTH_SCALARS   # row[:scalars]: phase, status, latched, the truth's head
+        self.tail = self.offsets["ref"][1]  # row[tail:]: the truth's arrays
+        self._truth = np.empty(self.width - self.tail + TRUTH_SCALARS)  # a flattened Truth (record)
         self.k = 0
         self.rows = np.zeros((capacity, self.width))
 
@@ -56,23 +72,24 @@ class RunLog:
         self.k = k + 1
         return self.rows[k]
 
-    def _controller(self, row, phase, m, tau, status, latched, ws_F, x, ref) -> None:
-        row[0:3] = (phase, status, latched)
-        np.concatenate((m.q, tau, ws_F, x, ref), out=row[3:self.head])
-
     def record(self, phase: int, m, tau, status: int, d, ref, truth) -> None:
         """One tick: the measurement m, the controller's output and diagnostics d, the reference and the
         plant's Truth at the same instant."""
-        row = self._row()
-        self._controller(row, phase, m, tau, status, d.latched, d.ws_F, d.x, ref)
-        flatten_truth(truth, self.bodies, row[self.head:])
+        row, flat = self._row(), self._truth
+        flatten_truth(truth, self.bodies, flat)
+        row[0:3] = (phase, status, d.latched)
+        row[3:self.scalars] = flat[:TRUTH_SCALARS]
+        np.concatenate((m.q, tau, d.ws_F, d.x, ref), out=row[self.scalars:self.tail])
+        row[self.tail:] = flat[TRUTH_SCALARS:]
 
     def record_plant(self, phase: int, m, tau, status: int, latched: int, ws_F, x, ref, plant) -> None:
-        """record() with the truth written by the plant into the row (plant.write_truth(out), the layout of
-        hicgen.sim.plant.truth_columns) and the diagnostics as values (latched) and live views (ws_F, x)."""
+        """record() with the plant's truth as plant.truth_parts() gives it (its computed head as floats, its
+        arrays as views; hicgen.sim.plant.truth_columns order) and the diagnostics as values (latched) and live
+        views (ws_F, x)."""
         row = self._row()
-        self._controller(row, phase, m, tau, status, latched, ws_F, x, ref)
-        plant.write_truth(row[self.head:])
+        head, views = plant.truth_parts()
+        row[0:self.scalars] = (phase, status, latched) + head
+        np.concatenate((m.q, tau, ws_F, x, ref) + views, out=row[self.scalars:])
 
     def arrays(self) -> "LogData":
         rows = self.rows[: self.k]
@@ -89,9 +106,9 @@ class RunLog:
         path = Path(path)
         a = self.arrays()
         names = np.array(phase_names, dtype=str)
-        np.savez_compressed(path, **a.cols, phase_names=names,
+        save_npz(path, dict(**a.cols, phase_names=names,
                             phase_name=names[a.cols["phase"]] if len(names) else np.array([], str),
-                            F_contact=a.cols["F_hand_object"], meta=np.array(json.dumps(meta, allow_nan=False)))
+                            F_contact=a.cols["F_hand_object"], meta=np.array(json.dumps(meta, allow_nan=False))))
         return path
 
     @staticmethod
@@ -101,6 +118,35 @@ class RunLog:
             data.phase_names = [str(s) for s in z["phase_names"]]
             data.meta = json.loads(str(z["meta"]))
         return data
+
+
+def save_npz(path: str | Path, arrays: dict, level: int = 1, store_above: float = 0.8, sample_rows: int = 128,
+             blocks: int = 16) -> None:
+    """An .npz as np.savez_compressed writes it (a zip of .npy members, read back by np.load) with each member
+    deflated (zlib level `level`) only when that pays: an array whose sampled rows (`blocks` runs of
+    `sample_rows` rows spread over it) deflate to more than `store_above` of their size is stored as is. The noisy float columns (q, tau, q_true, the
+    poses: ~70 % of the bytes, ~0.8 s of a 37 s log's 1 s at level 6) shrink 10-20 % deflated; the rest
+    (reference, phase names, forces off contact) shrink 4-100x."""
+    with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED, compresslevel=level, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            value = np.asanyarray(value)
+            member = name + ".npy"
+            if _deflate_pays(value, store_above, sample_rows, blocks):
+                fid = zf.open(member, "w", force_zip64=True)
+            else:
+                info = zipfile.ZipInfo(member, date_time=time.localtime(time.time())[:6])
+                info.compress_type = zipfile.ZIP_STORED
+                fid = zf.open(info, "w", force_zip64=True)
+            with fid:
+                np.lib.format.write_array(fid, value, allow_pickle=False)
+
+
+def _deflate_pays(a: np.ndarray, store_above: float, sample_rows: int, blocks: int) -> bool:
+    if a.dtype.kind != "f" or a.ndim == 0 or len(a) < blocks * sample_rows:
+        return True
+    starts = np.linspace(0, len(a) - sample_rows, blocks).astype(int)
+    sample = np.concatenate([a[i:i + sample_rows] for i in starts]).tobytes()
+    return len(zlib.compress(sample, 1)) <= store_above * len(sample)
 
 
 class LogData:

@@ -65,7 +65,10 @@ class Runner:
         wall = time.perf_counter()
         plant, ctx = self.plant, self.ctx
         plant.reset(q0)
-        self.log = RunLog(len(np.asarray(q0)), tuple(plant.truth().b_p_bodies))
+        # room for every phase running to its timeout once (np.zeros: pages never written cost nothing), so
+        # the log does not grow by copies in the loop; a goto loop past it still doubles the log
+        ticks = sum(max(1, int(round(p.timeout / self.dt))) for p in self.phases)
+        self.log = RunLog(len(np.asarray(q0)), tuple(plant.truth().b_p_bodies), capacity=min(max(4096, ticks + 1), 1 << 18))
         ctx.vars.update(getattr(self.task, "vars", {}) or {})
         self.step.read()
         status, failure, error = "completed", None, None
@@ -115,7 +118,7 @@ class Runner:
         read, apply, advance = plant.read, plant.apply, plant.step
         d = step.diag
         ws_F, x = d.ws_F, d.x  # live views of the diagnostics (refreshed by step.read)
-        if hasattr(plant, "write_truth"):  # the plant writes its truth into the log row (no Truth per tick)
+        if hasattr(plant, "truth_parts"):  # the plant gives its truth as the log row takes it (no Truth per tick)
             rec, truth = log.record_plant, None
         else:
             rec, truth = log.record, plant.truth
