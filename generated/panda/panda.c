@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "14e3fa3c2994ab7179420699e03d58fa"; }
+const char *panda_build_id(void) { return "c410c1d7e0b748340d32192cd17fdb1f"; }

@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "1a617026e5c097c8e24d575f8bdaa2eb"; }
+const char *ur5_build_id(void) { return "25d27590bc22e9522d243e498d99c78e"; }
