@@ -56,7 +56,7 @@ typedef struct {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[219];
+  casadi_real w[215];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -674,19 +674,19 @@ const char *panda_param_info(int i, size_t *offset, int *size, const double **lo
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (panda_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 219)
+      sz_iw > 1 || sz_w > 215)
     return HICGEN_WORK_SIZE;
   if (panda_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 219)
+      sz_iw > 1 || sz_w > 215)
     return HICGEN_WORK_SIZE;
   if (panda_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 219)
+      sz_iw > 1 || sz_w > 215)
     return HICGEN_WORK_SIZE;
   if (panda_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 219)
+      sz_iw > 1 || sz_w > 215)
     return HICGEN_WORK_SIZE;
   if (panda_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 219)
+      sz_iw > 1 || sz_w > 215)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "c410c1d7e0b748340d32192cd17fdb1f"; }
+const char *panda_build_id(void) { return "d84b08339b4fffc5d3d854f36416b4d9"; }

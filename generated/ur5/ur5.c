@@ -56,7 +56,7 @@ typedef struct {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[202];
+  casadi_real w[198];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -664,19 +664,19 @@ const char *ur5_param_info(int i, size_t *offset, int *size, const double **lowe
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (ur5_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 202)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (ur5_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 202)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (ur5_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 202)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (ur5_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 202)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (ur5_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 202)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "25d27590bc22e9522d243e498d99c78e"; }
+const char *ur5_build_id(void) { return "1fb10c4daacfa7b4d3d2776f1907f400"; }

@@ -52,7 +52,7 @@ def inner_loop_tau(h, b_J_S, B_factor, W, Lambda_factor, w_S, op, a, gamma_0, Bi
         JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], tip_first(gamma_0))
     else:
         JBinv_gamma_0 = b_J_S @ Binv_gamma_0
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
+    rhs = op.A_inv_times(a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(*Lambda_factor, rhs)
     return h + gamma_0 + b_J_S.T @ (w_S + wrench)
 

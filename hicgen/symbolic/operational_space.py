@@ -19,6 +19,16 @@ class OperationalState:
     A_inv: ca.SX          # explicit inverse of A (6x6)
     Jdot_A_qdot: ca.SX    # (6)
     rates: RateMap
+    T: ca.SX              # the ZYX rate map (3x3)
+    ws_R_b: ca.DM         # base axes to ws axes (constant)
+    r: ca.SX              # b_p_E - b_p_S
+
+    def A_inv_times(self, v):
+        """A^-1 v without forming A^-1 = [[I, [r]x], [0, I]] blkdiag(ws_R_b, ws_R_b)^T blkdiag(I, T): the three
+        factors applied in turn (T's zeros and the constant rotation used as they are)."""
+        w_lin = self.ws_R_b.T @ v[0:3]
+        w_ang = self.ws_R_b.T @ (self.T @ v[3:6])
+        return ca.vertcat(w_lin + skew(self.r) @ w_ang, w_ang)
 
 
 def operational_state(prims, frames, ws_R_b, b_p_ws, q, qd, cos_min) -> OperationalState:
@@ -47,4 +57,4 @@ def operational_state(prims, frames, ws_R_b, b_p_ws, q, qd, cos_min) -> Operatio
         ws_Jdot_qdot_E[0:3],
         T_inv @ (ws_Jdot_qdot_E[3:6] - rates.T_dot(Phi_dot) @ Phi_dot),
     )
-    return OperationalState(ca.vertcat(ws_p_E, Phi), xd, cos_theta, A, A_inv, Jdot_A_qdot, rates)
+    return OperationalState(ca.vertcat(ws_p_E, Phi), xd, cos_theta, A, A_inv, Jdot_A_qdot, rates, T, ws_R_b, r)
