@@ -80,7 +80,7 @@ def functions(robot, primitives_dir):
     gamma_0, _, Binv_gamma_0 = d._gamma_0(i, q, qd, Bf, b_p_E)
     JBinv_gamma_0 = (Wf.T @ ldl_forward(L_Bf, hic_law.tip_first(gamma_0)) if Binv_gamma_0 is None
                      else J_S @ Binv_gamma_0)
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
+    rhs = op.A_inv_times(a - op.Jdot_A_qdot) - JBinv_gamma_0
     tau = d._h(q, qd, arm=True) + gamma_0 + J_S.T @ (i["w_S"] + ldl_solve(Lf, ddf, rhs))
     fast = ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True})
     ins, outs, _ = d.hic_graph()

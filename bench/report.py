@@ -16,13 +16,13 @@ BEFORE = dict(date="2026-12-13", commit="4ba75ee", total_ops=3226, sx_instructio
                   "drift Jdot_E qd (classical acceleration)": 268,
                   "C(q, qd) qd of the arm (RNEA)": 681,
                   "B(q) of the arm (CRBA)": 524,
-                  "operational state: Euler ZYX, T, x, xd, A^-1, Jdot_A qd": 165,
+                  "operational state: Euler ZYX, T, x, xd, Jdot_A qd": 165,  # then with A^-1 formed
                   "outer loop a_cmd (HIC)": 75,
                   "null space gamma_0 (elbow)": 141,
                   "LDL^T of B (7x7)": 197,
                   "Y = L_B^-1 J_S^T (forward substitution, 6 columns)": 215,
                   "J_S B^-1 J_S^T = Y^T D_B^-1 Y (upper triangle)": 285,  # then: + mu I, mu an input
-                  "LDL^T of the exact Lambda_S^-1 (6x6) + pivot_min": 125,  # then: the only 6x6 LDL^T
+                  "LDL^T of Lambda_S^-1 (6x6), short pivots raised, + pivot_min": 125,  # then: exact, the only one
                   "rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)": 300,
                   "(correction: intermediates exposed for this profile only)": -49})
 

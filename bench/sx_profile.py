@@ -60,7 +60,7 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     B = p.M_arm(q)
     blocks.append(("B(q) of the arm (CRBA)", [B]))
     op = operational_space.operational_state(p, fr, d.ws_R_b, d.b_p_ws, q, qd, i["cos_min"])
-    blocks.append(("operational state: Euler ZYX, T, x, xd, A^-1, Jdot_A qd", [op.x, op.xd, op.A_inv, op.Jdot_A_qdot]))
+    blocks.append(("operational state: Euler ZYX, T, x, xd, Jdot_A qd", [op.x, op.xd, op.T, op.Jdot_A_qdot]))
     ws_F = d.ws_R_b @ i["w_S"][0:3]
     a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"], i["K"], i["D"],
                       i["c"], i["K_f"], i["B_f"])
@@ -81,7 +81,7 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
                                                                                      pivot_min]))
     JBinv_gamma_0 = (W.T @ ldl_forward(L_B, hic_law.tip_first(gamma_0)) if Binv_gamma_0 is None
                      else J_S @ Binv_gamma_0)
-    rhs = op.A_inv @ (a - op.Jdot_A_qdot) - JBinv_gamma_0
+    rhs = op.A_inv_times(a - op.Jdot_A_qdot) - JBinv_gamma_0
     wrench = ldl_solve(L, dd, rhs)
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))
