@@ -56,7 +56,7 @@ typedef struct {
   const casadi_real *arg[21];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[204];
+  casadi_real w[198];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -678,19 +678,19 @@ const char *lwr4plus_param_info(int i, size_t *offset, int *size, const double *
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 204)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 204)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 204)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 204)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 204)
+      sz_iw > 1 || sz_w > 198)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "9daae1894cee25e7d0a7a168b25e84f5"; }
+const char *lwr4plus_build_id(void) { return "c66f6adbb278df21f578262ac0c78f99"; }

@@ -27,10 +27,11 @@ def gamma_0_elbow(prims, null_frames, q, qd, b_p_E, k_z, k_att, k_d, z_offset, p
     _, b_R_L5 = prims.pose(L5, q)
     Phi_L5, cos_theta_L5, rates_L5 = RateMap.of_R(b_R_L5, cos_min)
     T_inv = rates_L5.T_inv()
-    J_im = ca.vertcat(prims.J(L4, q)[0:3, :], T_inv @ prims.J(L5, q)[3:6, :])
+    # J_im = [J_v(L4); T^-1 J_w(L5)], never formed: J_im qd and J_im^T w through its two factors
+    J_v4, J_w5 = prims.J(L4, q)[0:3, :], prims.J(L5, q)[3:6, :]
     e_z = b_p_E[2] + z_offset - b_p_L4[2]
     e_att = wrap(phi_des - Phi_L5[2])
-    wrench = -k_d * (J_im @ qd)
+    wrench = -k_d * ca.vertcat(J_v4 @ qd, T_inv @ (J_w5 @ qd))
     wrench[2] = wrench[2] + k_z * e_z
     wrench[5] = wrench[5] + k_att * e_att
-    return J_im.T @ wrench, cos_theta_L5, None
+    return J_v4.T @ wrench[0:3] + J_w5.T @ (T_inv.T @ wrench[3:6]), cos_theta_L5, None
