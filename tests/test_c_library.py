@@ -8,6 +8,7 @@ the twin's payload from MuJoCo's static readings, and refuses too few or degener
 import ctypes as ct
 import json
 import os
+import platform
 import re
 import shutil
 import subprocess
@@ -201,6 +202,28 @@ def test_installed_headers_compile_alone(installed, tmp_path, lang):
         r = subprocess.run([cc, f"-std={lang}", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only",
                             f"-I{inc}", str(src)], capture_output=True, text=True)
         assert r.returncode == 0, f"{headers}:\n{r.stderr}"
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="the CPU clones are x86-64 only (one generic body elsewhere)")
+def test_make_lib_holds_both_law_bodies_and_the_generic_only_override_builds_one(installed, tmp_path):
+    """build.mk's claim: the installed library holds a generic and an x86-64-v3 body of each law function, and
+    `make lib HICGEN_OPT="-O2 -DHICGEN_NO_CPU_CLONES"` builds a library with the generic body only."""
+    def ifuncs(so):
+        syms = subprocess.run(["nm", str(so)], capture_output=True, text=True, check=True).stdout
+        return [line for line in syms.splitlines() if line.split()[1:2] == ["i"]]
+
+    for robot in SHIPPED:
+        abi = _manifest(robot)["abi_version"]
+        assert len(ifuncs(installed["prefix"] / f"lib/libhicgen_{robot}.so.{abi}")) == len(_manifest(robot)["functions"])
+    src = tmp_path / "src"
+    shutil.copytree(installed["src"], src, ignore=shutil.ignore_patterns("build"))
+    run = subprocess.run(["make", "lib", "HICGEN_OPT=-O2 -DHICGEN_NO_CPU_CLONES"], cwd=src, capture_output=True, text=True,
+                         env={"PATH": str(installed["bin"]), "HOME": str(tmp_path)})
+    assert run.returncode == 0, run.stderr
+    assert "-DHICGEN_NO_CPU_CLONES" in run.stdout
+    for robot in SHIPPED:
+        abi = _manifest(robot)["abi_version"]
+        assert ifuncs(src / f"build/lib/{robot}/libhicgen_{robot}.so.{abi}") == [], robot
 
 
 def _make_vars(path):

@@ -3,7 +3,6 @@ CPUs that have it, and that body gives bit-identical results to the generic one,
 every shipped robot."""
 
 import platform
-import shutil
 import subprocess
 
 import numpy as np
@@ -34,7 +33,7 @@ def _random_inputs(spec, rng, k):
             for i in spec["inputs"]}
 
 
-@pytest.mark.skipif(platform.machine() != "x86_64" or shutil.which("nm") is None, reason="x86-64 only")
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="the CPU clones are x86-64 only (one generic body elsewhere)")
 def test_the_v3_clone_is_picked_and_equals_the_generic_body_bit_for_bit(shipped):
     robot, ctrl = shipped
     lib = ctrl.provenance["library"]

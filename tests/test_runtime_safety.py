@@ -308,6 +308,20 @@ def test_singular_arm_uses_the_damped_law_in_the_same_evaluation(ctrl, ref):
     assert np.all(np.isfinite(tau)) and np.any(tau != 0.0)
 
 
+@pytest.mark.parametrize("pivot_min, mu_fallback", [(1e-12, 1e-9), (1.0, 1e-9), (1e-12, 1.0), (1.0, 1.0)])
+def test_singular_arm_stays_finite_and_bounded_at_the_edges_of_the_damping_params(ctrl, ref, pivot_min, mu_fallback):
+    """The damping params at the corners of their ranges (runtime_spec): at the stretched arm the law raises the
+    zero pivot to mu_fallback (1e-9: Lambda_S up to 1e9 kg), and the runtime's output stays finite within tau_max."""
+    q_straight = np.zeros(7)
+    rt = ctrl.runtime({"theta_ft": THETA, "pivot_min": [pivot_min], "mu_fallback": [mu_fallback]})
+    x = ctrl.law.forward_kinematics(q=q_straight)["x"] + np.r_[0.01, 0.0, 0.0, 0.0, 0.0, 0.0]
+    w = H_of_g(ref.ft_gravity(q_straight)["s_g"]) @ THETA + 1e-3
+    for _ in range(20):
+        tau, st = rt.step_hic(q_straight, w, x)
+        assert "DAMPED_FALLBACK" in bits(ctrl, st)
+        assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= rt.params["tau_max"])
+
+
 def test_torque_saturates_at_the_joint_limits(ctrl, ref):
     rig = Rig(ctrl, ref, {"tau_rate_max": [1e7], "K": np.full(6, 1e5)})
     tau, st = rig.step(x_des=rig.x + np.r_[0.2, -0.2, 0.1, 0.3, 0.2, -0.3])
