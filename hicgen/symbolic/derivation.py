@@ -9,7 +9,7 @@ from __future__ import annotations
 import casadi as ca
 
 from hicgen.robot import Robot
-from hicgen.symbolic import approach, ft_sensor, hic_law, null_space, operational_space
+from hicgen.symbolic import approach, elementary, ft_sensor, hic_law, null_space, operational_space
 from hicgen.symbolic.euler import zyx_from_R
 from hicgen.symbolic.linalg import min_of
 from hicgen.symbolic.primitives import Primitives
@@ -38,16 +38,18 @@ def _symbols(spec, n):
     return {name: ca.SX.sym(name, n if size == "n" else size) for name, size in spec}
 
 
-def _function(name, inputs, outputs, cse=True):
-    return ca.Function(name, list(inputs.values()), list(outputs.values()), list(inputs), list(outputs),
-                       {"cse": cse})
+def _function(name, inputs, outputs, cse=True, inline_trig=True):
+    """inline_trig: sin, cos and atan2 written out in SX arithmetic (hicgen/symbolic/elementary.py), not libm calls."""
+    f = ca.Function(name, list(inputs.values()), list(outputs.values()), list(inputs), list(outputs), {"cse": cse})
+    return elementary.lower(f, cse) if inline_trig else f
 
 
 class Derivation:
     """Builds the law's SX graphs once from the primitives; `functions()` returns them by name."""
 
-    def __init__(self, robot: Robot, primitives_dir, prefix: str = "", cse: bool = True):
+    def __init__(self, robot: Robot, primitives_dir, prefix: str = "", cse: bool = True, inline_trig: bool = True):
         self.robot, self.cfg, self.prefix, self.cse = robot, robot.cfg, prefix, cse
+        self.inline_trig = inline_trig
         self.prims = Primitives(primitives_dir)
         self.n = self.prims.nv
         if self.n != robot.n:
@@ -59,7 +61,7 @@ class Derivation:
         self.b_p_ws = ca.DM(robot.ws.b_p_ws)
 
     def _function(self, name, inputs, outputs):
-        return _function(self.prefix + name, inputs, outputs, self.cse)
+        return _function(self.prefix + name, inputs, outputs, self.cse, self.inline_trig)
 
     def _h(self, q, qd, arm: bool = False):
         """C(q, qd) qd [+ G(q)]; C of the arm up to S for the HIC law (the payload is sensed), G whole."""

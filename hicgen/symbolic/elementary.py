@@ -1,0 +1,128 @@
+"""sin, cos and atan2 written out in SX arithmetic, and the pass that puts them in place of libm's.
+
+Why: in hic_tau the 7 sincos and 4 atan2 calls were ~1400 of ~6100 x86 instructions per call (callgrind),
+and each call spills every live xmm register (all are caller-saved). Written out, they are ~60 SX
+operations per angle that the compiler schedules with the rest of the law, and the generated code's
+results no longer depend on the libm it is linked with.
+
+The kernels are fdlibm's (Sun's freely distributable libm, the base of most C libraries):
+__kernel_sin / __kernel_cos on |r| <= pi/4 and the atan polynomial on |t| <= 7/16, with a
+Cody-Waite reduction by pi/2 in three parts. Accuracy, measured against long-double libm
+(tests/test_elementary.py): sin and cos within 1.5 ulp for |x| <= 4 and 2.5 ulp for |x| <= 1e6,
+atan2 within 2.5 ulp (libm: 0.5 ulp); in the law this is ~1e-16 relative, far below its conditioning.
+
+Semantics at the edges (tested):
+- sin, cos: for |x| > X_MAX (1e6 rad) the argument is taken as 0 (sin 0, cos 1): a joint angle that large
+  is a fault the runtime reports (JOINT_LIMIT), and the reduction would no longer be exact. NaN and
+  +-inf give NaN, like libm.
+- atan2(y, x): finite arguments with |x|, |y| < 1e300 as libm, except the signs of zero: atan2(+-0, x) is
+  +0 for x >= 0 (including x = -0) and +pi for x < 0. NaN in, NaN out.
+No branch: every path is evaluated and selected (OP_IF_ELSE_ZERO), so the time does not depend on the input.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+X_MAX = 1.0e6  # |x| beyond this: the argument of sin/cos is taken as 0 (the reduction is exact below it)
+
+# pi/2 in three parts: P1 and P2 have 33 significant bits, so k*P1 and k*P2 are exact for |k| < 2^20
+# (|x| < 1.6e6); P2T is the tail. fdlibm's pio2_1, pio2_2, pio2_2t.
+_INV_PIO2 = 6.36619772367581382433e-01
+_P1 = 1.57079632673412561417e+00
+_P2 = 6.07710050630396597660e-11
+_P2T = 2.02226624879595063154e-21
+# __kernel_sin, __kernel_cos (|r| <= pi/4)
+_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
+_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+# atan on |t| <= 7/16 (fdlibm's aT)
+_AT = (3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+       -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+       6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+       -3.65315727442169155270e-02, 1.62858201153657823623e-02)
+_PIO4_HI, _PIO4_LO = 7.85398163397448278999e-01, 3.06161699786838301793e-17
+_PIO2_HI, _PIO2_LO = 1.57079632679489655800e+00, 6.12323399573676603587e-17
+_PI_HI, _PI_LO = 3.14159265358979311600e+00, 1.22464679914735317720e-16
+
+
+def _horner(z, coeffs):
+    acc = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        acc = c + z * acc
+    return acc
+
+
+def _select(c, a, b):
+    """c ? a : b, exactly (one of the two terms is 0)."""
+    return ca.if_else(c, a, b)
+
+
+def sincos(x):
+    """(sin x, cos x) of a scalar SX, sharing one reduction."""
+    x = x - ca.if_else(ca.fabs(x) < X_MAX, 0.0, x)  # x, or 0 beyond X_MAX; NaN and inf stay NaN
+    k = ca.floor(x * _INV_PIO2 + 0.5)
+    r = ((x - k * _P1) - k * _P2) - k * _P2T
+    z = r * r
+    s = r + (z * r) * (_S[0] + z * _horner(z, _S[1:]))
+    hz = 0.5 * z
+    w = 1.0 - hz
+    c = w + (((1.0 - w) - hz) + z * (z * _horner(z, _C)))
+    j = k - 4.0 * ca.floor(0.25 * k)  # the quadrant, 0..3 (exact: k is an integer below 2^20)
+    c0 = (j == 0) - (j == 2)  # cos(j pi/2), sin(j pi/2): -1, 0 or 1, so the products and sums are exact
+    c1 = (j == 1) - (j == 3)
+    return c0 * s + c1 * c, c0 * c - c1 * s
+
+
+def atan2(y, x):
+    """atan2(y, x) of scalar SX."""
+    ax, ay = ca.fabs(x), ca.fabs(y)
+    swap = ay > ax
+    u, v = _select(swap, ax, ay), _select(swap, ay, ax)  # u <= v
+    a = u / (v + (v == 0))  # in [0, 1]; 0 for x = y = 0
+    red = a > 0.4375
+    t = _select(red, (a - 1.0) / (a + 1.0), a)  # atan(a) = pi/4 + atan((a - 1)/(a + 1)) above 7/16
+    z = t * t
+    w = z * z
+    s1 = z * _horner(w, _AT[0::2])
+    s2 = w * _horner(w, _AT[1::2])
+    r = ca.if_else(red, _PIO4_HI, 0.0) - ((t * (s1 + s2) - ca.if_else(red, _PIO4_LO, 0.0)) - t)
+    r = _select(swap, _PIO2_HI - (r - _PIO2_LO), r)
+    r = _select(x < 0, _PI_HI - (r - _PI_LO), r)
+    return (1.0 - 2.0 * (y < 0)) * r
+
+
+def lower(f: ca.Function, cse: bool = True) -> ca.Function:
+    """f with every sin, cos and atan2 of its SX algorithm replaced by the functions above (sin and cos
+    of one argument share the reduction); every other operation is rebuilt as it was."""
+    ins = f.sx_in()
+    nz_in = [[ins[i].nz[k] for k in range(ins[i].nnz())] for i in range(len(ins))]
+    outs = [[ca.SX(0)] * f.sparsity_out(i).nnz() for i in range(f.n_out())]
+    w: dict[int, ca.SX] = {}
+    trig: dict[int, tuple] = {}
+    for k in range(f.n_instructions()):
+        op, i_in, i_out = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            w[i_out[0]] = nz_in[i_in[0]][i_in[1]]
+        elif op == ca.OP_OUTPUT:
+            outs[i_out[0]][i_out[1]] = w[i_in[0]]
+        elif op == ca.OP_CONST:
+            w[i_out[0]] = ca.SX(f.instruction_constant(k))
+        elif op in (ca.OP_SIN, ca.OP_COS):
+            arg = w[i_in[0]]
+            key = arg.element_hash()
+            if key not in trig:
+                trig[key] = (arg, sincos(arg))  # keep arg alive: the hash is its node's address
+            w[i_out[0]] = trig[key][1][0 if op == ca.OP_SIN else 1]
+        elif op == ca.OP_ATAN2:
+            w[i_out[0]] = atan2(w[i_in[0]], w[i_in[1]])
+        elif op == ca.OP_PARAMETER:
+            raise ValueError(f"{f.name()}: free parameters are not supported")
+        elif len(i_in) == 1:
+            w[i_out[0]] = ca.SX.unary(op, w[i_in[0]])
+        else:
+            w[i_out[0]] = ca.SX.binary(op, w[i_in[0]], w[i_in[1]])
+    res = [ca.SX(f.sparsity_out(i), ca.vertcat(*outs[i])) if outs[i] else ca.SX(f.sparsity_out(i))
+           for i in range(f.n_out())]
+    return ca.Function(f.name(), ins, res, f.name_in(), f.name_out(), {"cse": cse})

@@ -1,0 +1,134 @@
+"""sin, cos and atan2 written out in SX (hicgen/symbolic/elementary.py): accuracy against long-double libm,
+the edge semantics its docstring states, the lowering pass, and that no generated library calls libm's
+trigonometric functions."""
+
+import subprocess
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from hicgen.symbolic import elementary as el
+
+x_sym, y_sym = ca.SX.sym("x"), ca.SX.sym("y")
+SINCOS = ca.Function("sincos", [x_sym], list(el.sincos(x_sym)), {"cse": True})
+ATAN2 = ca.Function("atan2", [y_sym, x_sym], [el.atan2(y_sym, x_sym)], {"cse": True})
+
+
+def _sincos(x):
+    s, c = SINCOS.map(len(x))(np.asarray(x, float))
+    return np.array(s).ravel(), np.array(c).ravel()
+
+
+def _atan2(y, x):
+    return np.array(ATAN2.map(len(x))(np.asarray(y, float), np.asarray(x, float))).ravel()
+
+
+def _ulps(a, ref):
+    """|a - ref| in units of the last place of ref (ref in long double, rounded to double for the unit)."""
+    ref = np.asarray(ref, np.longdouble)
+    return np.abs(np.asarray(a, np.longdouble) - ref) / np.spacing(np.abs(ref.astype(np.float64)))
+
+
+def _near_multiples_of_pio2(rng, n, kmax):
+    k = rng.integers(-kmax, kmax + 1, n).astype(np.longdouble)
+    x = (k * (np.longdouble(np.pi) / 2)).astype(np.float64)  # the doubles nearest k pi/2: reduction's worst case
+    return x + rng.integers(-3, 4, n) * np.spacing(np.abs(x) + 1e-300)
+
+
+@pytest.mark.parametrize("span, bound", [(4.0, 1.5), (1e3, 2.5), (1e6, 2.5)])
+def test_sin_and_cos_within_a_few_ulp_of_long_double_libm(span, bound):
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(-span, span, 40000), np.linspace(-span, span, 4001),
+                        rng.uniform(-1e-3, 1e-3, 2000), [0.0, -0.0, 1e-310, -1e-310, np.pi / 4, -np.pi / 4]])
+    x = x[np.abs(x) < el.X_MAX]
+    s, c = _sincos(x)
+    xl = x.astype(np.longdouble)
+    us, uc = _ulps(s, np.sin(xl)), _ulps(c, np.cos(xl))
+    print(f"\n|x| <= {span:g}: sin {us.max():.2f} ulp, cos {uc.max():.2f} ulp")
+    assert us.max() <= bound and uc.max() <= bound
+
+
+def test_sin_and_cos_near_multiples_of_pi_over_2_keep_their_absolute_accuracy():
+    """Where sin or cos is tiny, ulps of the result are meaningless; what the law sees is absolute error."""
+    rng = np.random.default_rng(2)
+    x = _near_multiples_of_pio2(rng, 20000, 600000)
+    x = x[np.abs(x) < el.X_MAX]
+    s, c = _sincos(x)
+    xl = x.astype(np.longdouble)
+    err = max(np.abs(s - np.sin(xl)).max(), np.abs(c - np.cos(xl)).max())
+    print(f"\nabsolute error near k pi/2, |x| < 1e6: {float(err):.2e}")
+    assert err < 1e-15
+
+
+def test_sin_and_cos_edge_semantics():
+    s, c = _sincos([np.nan, np.inf, -np.inf, el.X_MAX, -2e6, 1e300, -1.7e308, 0.0])
+    assert np.isnan(s[:3]).all() and np.isnan(c[:3]).all()          # NaN and inf give NaN, like libm
+    assert np.array_equal(s[3:7], np.zeros(4)) and np.array_equal(c[3:7], np.ones(4))  # beyond X_MAX: as 0
+    assert s[7] == 0.0 and c[7] == 1.0
+    assert np.all(np.abs(_sincos(np.linspace(-1e6 + 1, 1e6 - 1, 20001))[0]) <= 1.0)
+
+
+def test_atan2_within_a_few_ulp_of_long_double_libm_over_every_quadrant():
+    rng = np.random.default_rng(3)
+    n = 60000
+    y = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
+    x = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
+    th = rng.uniform(-np.pi, np.pi, n)   # unit vectors: what the law's rotation entries give
+    y, x = np.concatenate([y, np.sin(th), [1.0, -1.0, 3.0, 1e-300]]), np.concatenate([x, np.cos(th), [1.0, -1.0, 1.0, 1.0]])
+    u = _ulps(_atan2(y, x), np.arctan2(y.astype(np.longdouble), x.astype(np.longdouble)))
+    print(f"\natan2: {u.max():.2f} ulp (numpy's libm atan2: "
+          f"{_ulps(np.arctan2(y, x), np.arctan2(y.astype(np.longdouble), x.astype(np.longdouble))).max():.2f})")
+    assert u.max() <= 2.5
+
+
+def test_atan2_edge_semantics():
+    y = np.array([0.0, 0.0, 1.0, -1.0, 0.0, -0.0, 0.0, -0.0, np.nan, 1.0, 2.0, -2.0])
+    x = np.array([1.0, -1.0, 0.0, 0.0, 0.0, 1.0, -0.0, -1.0, 1.0, np.nan, -2.0, -2.0])
+    want = np.array([0.0, np.pi, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0, np.pi, np.nan, np.nan, 3 * np.pi / 4, -3 * np.pi / 4])
+    got = _atan2(y, x)
+    assert np.allclose(got, want, rtol=1e-15, atol=0.0, equal_nan=True), (got, want)
+
+
+def test_lower_replaces_every_trig_op_and_keeps_everything_else():
+    q = ca.SX.sym("q", 4)
+    outs = [ca.vertcat(ca.sin(q[0]) * ca.cos(q[0]) + ca.atan2(q[1], q[2]), ca.cos(q[1]) / (1 + q[3] ** 2)),
+            ca.sin(q), ca.sqrt(ca.fabs(q[3])) + ca.floor(q[2]) - ca.if_else(q[0] > q[1], q[2], q[3])]
+    f = ca.Function("f", [q], outs, ["q"], ["a", "b", "c"], {"cse": True})
+    g = el.lower(f)
+    ops = {g.instruction_id(k) for k in range(g.n_instructions())}
+    assert not ops & {ca.OP_SIN, ca.OP_COS, ca.OP_TAN, ca.OP_ATAN2}
+    assert (g.name(), g.name_in(), g.name_out()) == (f.name(), f.name_in(), f.name_out())
+    assert [g.sparsity_out(i) == f.sparsity_out(i) for i in range(3)] == [True] * 3
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        v = rng.uniform(-3, 3, 4)
+        for a, b in zip(f(v), g(v)):
+            assert np.allclose(np.array(a), np.array(b), rtol=4e-16, atol=4e-16)
+    # without trig the function is rebuilt operation for operation: bit-identical results
+    h = ca.Function("h", [q], [outs[2], q[0] * q[1] - q[2]], {"cse": True})
+    hl = el.lower(h)
+    assert hl.n_instructions() == h.n_instructions()
+    for _ in range(50):
+        v = rng.normal(size=4)
+        assert all(np.array_equal(np.array(a), np.array(b)) for a, b in zip(h(v), hl(v)))
+
+
+def test_sin_and_cos_of_one_argument_share_their_reduction():
+    x = ca.SX.sym("x")
+    both = el.lower(ca.Function("f", [x], [ca.sin(x) + ca.cos(x)]))
+    one = el.lower(ca.Function("g", [x], [ca.sin(x)]))
+    assert both.n_instructions() <= one.n_instructions() + 5   # sin alone needs both kernels (quadrants 1, 3)
+
+
+def test_no_generated_library_calls_libm_trigonometry(shipped):
+    """The generated law's results do not depend on the libm it is linked with: no sin, cos, sincos,
+    tan or atan2 symbol is imported by the library (sqrt and floor are single instructions or exact)."""
+    robot, ctrl = shipped
+    lib = ctrl.provenance["library"]
+    undefined = subprocess.run(["nm", "-u", "-D", lib], capture_output=True, text=True, check=True).stdout.split()
+    names = {u.split("@")[0] for u in undefined}
+    assert not names & {"sin", "cos", "sincos", "tan", "atan", "atan2", "asin", "acos"}, sorted(names)
+    law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
+    for fn in ("sin(", "cos(", "atan2("):
+        assert f" {fn}" not in law and f"={fn}" not in law and f"({fn}" not in law, fn
