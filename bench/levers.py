@@ -6,7 +6,8 @@ The law is rebuilt from hicgen.symbolic with each lever switched off by putting 
 (the exact LDL^T for the pivot, then that of Lambda_S^-1 + mu I) with the forms of 4ba75ee (Pinocchio primitives, wrap by atan2(sin, cos), libm fmax/fmin,
 y * (1/d) that casadi turns into y / d, joints eliminated base first); then the chain primitives (one shared forward pass), the floor wrap, selects for max/min,
 reciprocal products, the tip-first elimination with the exact zero of J_S's tip column, one LDL^T with
-its short pivots raised, J_S B^-1 gamma_0 without a solve for the posture task. Each variant's
+its short pivots raised, J_S B^-1 gamma_0 without a solve for the posture task, sin, cos and atan2 written
+out in SX instead of libm calls. Each variant's
 hic_tau is generated with casadi, post-processed like the law (hicgen.codegen.cfix) and compiled -O2.
 """
 
@@ -87,7 +88,9 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "selects for max/min (were libm fmax/fmin calls)", "reciprocal products (were y / d divisions)",
           "tip-first LDL^T of B + exact zero J_S tip column",
           "one LDL^T of Lambda_S^-1 with short pivots raised (was: exact LDL^T, then that of Lambda_S^-1 + mu I)",
-          "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)"]
+          "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)",
+          "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)"]
+INLINE_TRIG = len(LEVERS)  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
 
 
 @contextlib.contextmanager
@@ -148,7 +151,7 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Funct
     generic = _chain_dir(robot, Path(primitives_dir), tmp, generic_J=True)
     for k in range(len(LEVERS) + 1):
         with _levers(k):
-            d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_")
+            d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_", inline_trig=k >= INLINE_TRIG)
             d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
             out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
     with _without_fallback():

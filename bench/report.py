@@ -301,7 +301,7 @@ def _profile(r) -> list[str]:
             f"calls, divisions); " if before else "")
          + "now with the Pinocchio primitives, and now with the chain primitives (the generated law):", "",
          _row(["block"] + ([f"before ({BEFORE['commit']})"] if before else []) + (["now, Pinocchio primitives"] if q else [])
-              + ["now (chain)", "share", "est. µs", "sin/cos/atan2/sqrt", "div"]),
+              + ["now (chain)", "share", "est. µs", "sin/cos/atan2/sqrt (sin, cos, atan2 written out)", "div"]),
          _row(["---"] * (6 + bool(q) + bool(before)))]
     qb = {b["block"]: b["sx_ops"] for b in q["blocks"]} if q else {}
     for b in p["blocks"]:

@@ -13,7 +13,7 @@ from collections import Counter
 
 import casadi as ca
 
-from hicgen.symbolic import hic_law, operational_space
+from hicgen.symbolic import elementary, hic_law, operational_space
 from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
 from hicgen.symbolic.linalg import ldl_forward, ldl_raised, ldl_solve, min_of, scale_rows, symmetric_product
 from hicgen.symbolic.primitives import Primitives
@@ -86,20 +86,23 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     tau = h + gamma_0 + J_S.T @ (i["w_S"] + wrench)
     blocks.append(("rhs, 6x6 solve, tau = h + gamma_0 + J_S^T (w_S + wrench)", [tau]))
 
-    rows, outs, prev, prev_mix = [], [], 0, Counter()
+    rows, outs, prev, prev_mix, prev_raw = [], [], 0, Counter(), Counter()
     for name, exprs in blocks:
         outs += exprs
-        f = ca.Function("f", ins, outs, {"cse": True})
-        mix = op_mix(f)
+        raw = ca.Function("f", ins, outs, {"cse": True})
+        f = elementary.lower(raw) if d.inline_trig else raw  # what the generated law compiles: sin, cos, atan2 written out
+        mix, raw_mix = op_mix(f), op_mix(raw)
         total = sum(mix.values())
-        delta = mix - prev_mix
-        rows.append(dict(block=name, sx_ops=total - prev, transcendental=sum(delta[k] for k in ("sin", "cos", "atan2", "sqrt")),
+        delta, raw_delta = mix - prev_mix, raw_mix - prev_raw
+        rows.append(dict(block=name, sx_ops=total - prev, transcendental=sum(raw_delta[k] for k in ("sin", "cos", "atan2", "sqrt")),
                          divisions=delta["div"]))
-        prev, prev_mix = total, mix
+        prev, prev_mix, prev_raw = total, mix, raw_mix
     f_law = d.hic_tau()
     full = op_mix(f_law)
     rows.append(dict(block="(correction: intermediates exposed for this profile only)", sx_ops=sum(full.values()) - prev,
                      transcendental=0, divisions=0))
     return dict(source=p.source, blocks=rows, total_ops=sum(full.values()), generated_hic_tau_ops=sum(full.values()),
                 n_instructions=f_law.n_instructions(), generated_hic_tau_op_mix=dict(full.most_common()),
-                note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded")
+                note="block = operations added once every earlier block is shared (cse); inputs, outputs, constants excluded; "
+                     "transcendental = the sin, cos, atan2 and sqrt of the block's math (sin, cos and atan2 are written out "
+                     "in SX arithmetic by hicgen/symbolic/elementary.py and counted in sx_ops)")
