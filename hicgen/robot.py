@@ -83,6 +83,7 @@ class Robot:
             m.gravity.linear = self.gravity_b
         self.q_lower = np.array(self.model.lowerPositionLimit)
         self.q_upper = np.array(self.model.upperPositionLimit)
+        self._check_revolute_limits()
         self.qd_limit = np.array(self.model.velocityLimit)
         self.torque_limits = self._torque_limits()
         self.q_home = self._vector(cfg.q_home, "robot.q_home", default=0.5 * (self.q_lower + self.q_upper))
@@ -177,6 +178,23 @@ class Robot:
         return h.hexdigest()
 
     # ---------------------------------------------------------------------------- limits, params
+    # The generated sin and cos reduce their argument exactly up to 1e6 rad and take it as 0 beyond
+    # (hicgen/symbolic/elementary.py); the runtime brakes beyond the limits (JOINT_LIMIT), so a revolute
+    # joint's limits must be finite and well inside that range.
+    REVOLUTE_LIMIT_MAX = 1.0e5
+
+    def _check_revolute_limits(self) -> None:
+        for j in range(1, self.model.njoints):
+            kind = self.model.joints[j].shortname()
+            if not kind.startswith("JointModelR"):
+                continue
+            i = self.model.joints[j].idx_q
+            lo, hi = self.q_lower[i], self.q_upper[i]
+            if not (np.isfinite(lo) and np.isfinite(hi) and max(abs(lo), abs(hi)) <= self.REVOLUTE_LIMIT_MAX):
+                raise ConfigError(f"{self.cfg.urdf}: revolute joint {self.model.names[j]!r} has limits [{lo:g}, {hi:g}] rad; "
+                                  f"they must be finite and within +-{self.REVOLUTE_LIMIT_MAX:g} rad (the generated "
+                                  f"sin/cos are exact below 1e6 rad, and the runtime brakes beyond the limits)")
+
     def _vector(self, value, field: str, default=None) -> np.ndarray:
         if value is None:
             return np.asarray(default, dtype=float)

@@ -147,3 +147,18 @@ def test_default_paths_are_relative_to_the_repository(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     ctrl = cli._controller(argparse.Namespace(config=str(CONFIG), generated=None))
     assert ctrl.gen_dir == ROOT / "generated/lwr4plus"
+
+
+@pytest.mark.parametrize("limit", ['lower="-2e6"', 'lower="-1.5e5"'])
+def test_a_revolute_joint_limit_outside_the_exact_range_of_the_generated_sin_cos_is_an_error(tmp_path, limit):
+    """The generated sin/cos reduce exactly below 1e6 rad (hicgen/symbolic/elementary.py): a revolute joint
+    whose limits reach beyond 1e5 rad would let the runtime accept angles the law mis-reads."""
+    path = write_config(tmp_path, lambda t: t)
+    urdf = tmp_path / "lwr4plus.urdf"
+    text = urdf.read_text()
+    first = text.index("<limit")
+    lo = text.index("lower=", first)
+    end = text.index('"', text.index('"', lo) + 1) + 1
+    urdf.write_text(text[:lo] + limit + text[end:])
+    with pytest.raises(ConfigError, match=r"lwr4plus\.urdf: revolute joint 'a1' has limits .* within \+-100000 rad"):
+        Robot.load(path)
