@@ -132,3 +132,40 @@ def test_no_generated_library_calls_libm_trigonometry(shipped):
     law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
     for fn in ("sin(", "cos(", "atan2("):
         assert f" {fn}" not in law and f"={fn}" not in law and f"({fn}" not in law, fn
+
+
+def test_flush_tiny_sets_entries_below_1e_100_to_zero_and_keeps_nan():
+    v = ca.SX.sym("v", 8)
+    f = ca.Function("f", [v], [el.flush_tiny(v)])
+    x = np.array([1e-99, -1e-99, 9.9e-101, -1e-310, 5e-324, 0.0, np.nan, 1.0])
+    y = np.array(f(x)).ravel()
+    assert np.array_equal(y[:6], [1e-99, -1e-99, 0.0, 0.0, 0.0, 0.0]) and np.isnan(y[6]) and y[7] == 1.0
+
+
+def test_tiny_joint_inputs_are_taken_as_zero_by_every_law_function_and_nan_stays_nan(shipped):
+    """elementary.flush_tiny on q and qd (hicgen/symbolic/derivation.py): denormal or tiny entries give the
+    result of exact zeros, bit for bit (no denormal arithmetic, bench/README.md "The law alone over adversarial
+    inputs"); a NaN entry still gives NaN."""
+    robot, ctrl = shipped
+    rng = np.random.default_rng(6)
+    checked = 0
+    for name, spec in ctrl.manifest["functions"].items():
+        names = [i["name"] for i in spec["inputs"]]
+        for k in ("q", "qd"):
+            if k not in names:
+                continue
+            for trial in range(6):
+                kw = {i["name"]: rng.normal(0.0, 1.0, i["rows"] * i["cols"]) for i in spec["inputs"]}
+                kw.update({p: np.array([v]) for p, v in (("pivot_bound", 1e-6), ("mu_fallback", 1e-3), ("cos_min", 0.05))
+                           if p in kw})
+                idx = rng.choice(robot.n, 3, replace=False)
+                zero, tiny, nan = (dict(kw, **{k: kw[k].copy()}) for _ in range(3))
+                zero[k][idx] = 0.0
+                tiny[k][idx] = [1e-310, -5e-324, 9e-101][trial % 3]
+                nan[k][idx[0]] = np.nan
+                a, b = ctrl.law.call(name, **zero), ctrl.law.call(name, **tiny)
+                for o in a:
+                    assert np.array_equal(np.asarray(a[o]), np.asarray(b[o])), (name, k, o)
+                assert any(np.isnan(np.asarray(v)).any() for v in ctrl.law.call(name, **nan).values()), (name, k)
+                checked += 1
+    assert checked >= 6 * 5

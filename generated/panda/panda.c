@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "cff620382d0c2c00551328f550dc2f10"; }
+const char *panda_build_id(void) { return "974f3b7ccf7d30520adf5ea0d87f3b4d"; }

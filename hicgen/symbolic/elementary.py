@@ -25,6 +25,7 @@ from __future__ import annotations
 import casadi as ca
 
 X_MAX = 1.0e6  # |x| beyond this: the argument of sin/cos is taken as 0 (the reduction is exact below it)
+TINY = 1.0e-100  # joint positions and velocities below this in magnitude are taken as 0 (flush_tiny)
 
 # pi/2 in three parts: P1 and P2 have 33 significant bits, so k*P1 and k*P2 are exact for |k| < 2^20
 # (|x| < 1.6e6); P2T is the tail. fdlibm's pio2_1, pio2_2, pio2_2t.
@@ -91,6 +92,15 @@ def atan2(y, x):
     r = _select(swap, _PIO2_HI - (r - _PIO2_LO), r)
     r = _select(x < 0, _PI_HI - (r - _PI_LO), r)
     return (1.0 - 2.0 * (y < 0)) * r
+
+
+def flush_tiny(v):
+    """v with every entry of magnitude below TINY set to 0 (NaN stays NaN): the law's joint inputs. A resting
+    arm's velocity estimate or a denormal joint sample would otherwise make the law's products denormal,
+    which costs up to 1.8x the nominal time on x86 without FTZ/DAZ (the runtime sets them; a caller of the
+    bare law functions may not). 1e-100 rad or rad/s is zero for any purpose, and products of two or three
+    such values stay normal numbers."""
+    return ca.vertcat(*[v[k] - ca.if_else(ca.fabs(v[k]) < TINY, v[k], 0.0) for k in range(v.numel())])
 
 
 def lower(f: ca.Function, cse: bool = True) -> ca.Function:
