@@ -61,8 +61,10 @@ def test_task_picture_is_lit_and_shows_the_scene(tmp_path):
     assert Image.open(r["png"]).size == (800, 360)  # two 400 px columns, one 300 px row + title room
 
 
-@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
-def test_replay_writes_a_video_of_the_run(tmp_path, suffix):
+@pytest.mark.parametrize("suffix, workers", [(".gif", None), (".mp4", 1), (".mp4", 3)])
+def test_replay_writes_a_video_of_the_run(tmp_path, suffix, workers):
+    """Every frame in order, also when an .mp4 is rendered in parts by forked workers and joined (3 parts of
+    6 frames: the cursor of the force strip moves right from frame to frame across the joins)."""
     log = synthetic_log(tmp_path / "log.npz")
     video = tmp_path / f"run{suffix}"
     code = f"""
@@ -70,7 +72,8 @@ def test_replay_writes_a_video_of_the_run(tmp_path, suffix):
         from hicgen.config import load_robot_config
         from hicgen.sim.replay import replay
         try:
-            r = replay(load_robot_config({str(CONFIG)!r}), {str(log)!r}, {str(video)!r}, fps=30, size=(240, 320))
+            r = replay(load_robot_config({str(CONFIG)!r}), {str(log)!r}, {str(video)!r}, fps=30, size=(240, 320),
+                       workers={workers!r})
         except RuntimeError as exc:
             r = dict(error=str(exc))
         print(json.dumps(r))
@@ -82,17 +85,26 @@ def test_replay_writes_a_video_of_the_run(tmp_path, suffix):
         assert "ffmpeg" in r["error"]  # says what is missing instead of failing obscurely
         return
     assert r["frames"] == 18 and video.stat().st_size > 1000  # 0.6 s at 30 fps
+    assert r["workers"] == (1 if workers is None else workers)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".replay-")]  # the parts are removed
     if suffix == ".gif":
         from PIL import Image
 
         im = Image.open(video)
         assert im.n_frames == 18 and im.size == (320, 240 + 190)
-    elif shutil.which("ffprobe"):
-        probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
-                                "stream=nb_read_frames,width,height", "-of", "json", str(video)],
-                               capture_output=True, text=True, check=True)
-        s = json.loads(probe.stdout)["streams"][0]
-        assert (int(s["nb_read_frames"]), s["width"], s["height"]) == (18, 320, 240 + 190)
+        return
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    frames = [np.frombuffer(f, np.uint8).reshape(240 + 190, 320, 3) for f in reader]
+    assert meta["size"] == (320, 240 + 190) and len(frames) == 18
+    # the time cursor (a column drawn on the force strip) moves right on every frame: the parts are in order.
+    # Where a frame's strip differs most from the strips' median (the background without the cursor) is its cursor.
+    strip = np.array([f[240:, :, :] for f in frames], float)
+    background = np.median(strip, axis=0)
+    cursor = [int(np.argmax(np.abs(s - background).sum(axis=(0, 2)))) for s in strip]
+    assert all(b > a for a, b in zip(cursor, cursor[1:])), cursor
 
 
 def test_replay_names_a_missing_log_array(tmp_path):

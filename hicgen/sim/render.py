@@ -22,13 +22,24 @@ class NoRenderer(RuntimeError):
     """Offscreen rendering is unavailable; the message says why and what to set."""
 
 
+_GL_USED = False  # a Renderer was made in this process (a GL context: forked children cannot use it)
+
+
+def gl_in_use() -> bool:
+    """Whether this process has made an offscreen GL context (hicgen.sim.replay then renders without fork)."""
+    return _GL_USED
+
+
 def offscreen_renderer(model: mujoco.MjModel, size=DEFAULT_SIZE) -> mujoco.Renderer:
     """A Renderer of `size` (height, width), or NoRenderer naming the GL backend that failed."""
     h, w = size
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), int(w))
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), int(h))
+    global _GL_USED
     try:
-        return mujoco.Renderer(model, int(h), int(w))
+        r = mujoco.Renderer(model, int(h), int(w))
+        _GL_USED = True
+        return r
     except Exception as exc:  # no GL backend
         raise NoRenderer(f"offscreen rendering unavailable with MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset)')}"
                          f" ({exc}); set MUJOCO_GL=egl, or MUJOCO_GL=osmesa with Debian's libosmesa6, "

@@ -2,7 +2,8 @@
 strip with the contact force over the whole run, a cursor at the frame's time and the phase name.
 
 Encoders: .mp4 through Debian's ffmpeg (subprocess, libx264, yuv420p), .gif through Pillow (no
-ffmpeg needed). The log is an npz with at least t (n) and q (n, n_joints); used when present:
+ffmpeg needed). An .mp4 is rendered in parallel over the cores (fork): each worker renders and encodes a
+contiguous part of the frames, and ffmpeg joins the parts without re-encoding (the concat demuxer). The log is an npz with at least t (n) and q (n, n_joints); used when present:
 the object pose `object` or `object_ws` (n, 4: x, y, z, yaw in ws), the true hand-object force
 `F_contact` or `hand_object` (n), the reference `F_des` (n, 3), and the phase as `phase` (n strings)
 or `phase_index` (n) with `phase_names`.
@@ -10,8 +11,11 @@ or `phase_index` (n) with `phase_names`.
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import os
 import shutil
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
@@ -152,10 +156,13 @@ def _bundled_ffmpeg() -> str | None:
 
 
 def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene: twin.SceneParams | None = None,
-           fps: float = 30.0, size=(540, 960), speed: float = 1.0, camera: str = twin.EDGE_CAMERA) -> dict:
+           fps: float = 30.0, size=(540, 960), speed: float = 1.0, camera: str = twin.EDGE_CAMERA,
+           workers: int | None = None) -> dict:
     """Render the run in log_path (npz, see the module doc) to video_path (.mp4 or .gif) at `fps`
-    frames per second of video, `speed` simulated seconds per video second. Returns
-    {"video", "frames", "fps", "seconds_rendered", "render_s"}; NoRenderer without a GL backend."""
+    frames per second of video, `speed` simulated seconds per video second. workers: processes for an .mp4
+    (default: one per core, at most one per 60 frames; 1 = in this process). Returns
+    {"video", "frames", "fps", "seconds_rendered", "render_s", "workers"}; NoRenderer without a GL backend."""
+    global _JOB
     scene = scene or twin.SceneParams()
     log = load_log(log_path)
     h, w = (int(size[0]) // 2 * 2, int(size[1]) // 2 * 2)  # yuv420p wants even sizes
@@ -167,28 +174,68 @@ def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene
     strip, (x0, x1), (y0, y1) = _strip(log, w)
     video_path = Path(video_path)
     wall = time.perf_counter()
+    if workers is None:
+        workers = min(os.cpu_count() or 1, max(1, len(times) // 60))
+    if video_path.suffix.lower() == ".gif" or "fork" not in mp.get_all_start_methods() or render.gl_in_use():
+        workers = 1  # a GL context does not survive fork: render here when this process has one
+    _JOB = dict(model=model, scene=scene, log=log, times=times, idx=idx, strip=strip, x=(x0, x1), y=(y0, y1),
+                size=(h, w), fps=fps, camera=camera, t=t)
+    try:
+        if workers <= 1:
+            _render_part(np.arange(len(times)), video_path)
+        else:
+            with tempfile.TemporaryDirectory(prefix=".replay-", dir=video_path.parent) as tmp:
+                parts = [Path(tmp) / f"part{i}.mp4" for i in range(workers)]
+                chunks = np.array_split(np.arange(len(times)), workers)
+                with mp.get_context("fork").Pool(workers) as pool:
+                    pool.starmap(_render_part, list(zip(chunks, parts)))
+                _concat(parts, video_path)
+    finally:
+        _JOB = None
+    return dict(video=str(video_path), frames=len(times), fps=fps, seconds_rendered=float(t[-1] - t[0]),
+                render_s=time.perf_counter() - wall, workers=workers)
+
+
+_JOB: dict | None = None  # the replay being rendered (set before the workers fork: inherited, not pickled)
+
+
+def _render_part(frames: np.ndarray, path: Path) -> None:
+    """Frames `frames` of the current replay (_JOB) encoded to `path`."""
+    j = _JOB
+    model, log, scene, (h, w), t = j["model"], j["log"], j["scene"], j["size"], j["t"]
+    (x0, x1), (y0, y1) = j["x"], j["y"]
     renderer = render.offscreen_renderer(model, (h, w))
     import mujoco
 
     data = mujoco.MjData(model)
     opt = mujoco.MjvOption()
     opt.sitegroup[:] = 0
-    enc = _Encoder(video_path, fps, (h + STRIP_H, w))
+    enc = _Encoder(path, j["fps"], (h + STRIP_H, w))
     try:
-        for tk, k in zip(times, idx):
+        for f in frames:
+            tk, k = j["times"][f], j["idx"][f]
             obj = None if log["object_ws"] is None else render.object_qpos(scene, log["object_ws"][k])
             data.qpos[:] = render.full_qpos(model, log["q"][k], obj)
             mujoco.mj_forward(model, data)
-            renderer.update_scene(data, camera=camera, scene_option=opt)
+            renderer.update_scene(data, camera=j["camera"], scene_option=opt)
             text = f"{log['phase'][k] or '-'}   t = {tk:5.2f} s"
             if log["force"] is not None:
                 text += f"   F = {log['force'][k]:5.2f} N"
-            frame = np.concatenate([_label(renderer.render(), text), strip], axis=0)
+            frame = np.concatenate([_label(renderer.render(), text), j["strip"]], axis=0)
             x = int(round(x0 + (tk - t[0]) / max(t[-1] - t[0], 1e-12) * (x1 - x0)))
             frame[h + y0:h + y1, max(0, x - 1):x + 1] = (30, 30, 200)
             enc.write(frame)
     finally:
         renderer.close()
         enc.close()
-    return dict(video=str(video_path), frames=len(times), fps=fps, seconds_rendered=float(t[-1] - t[0]),
-                render_s=time.perf_counter() - wall)
+
+
+def _concat(parts: list[Path], out: Path) -> None:
+    """The .mp4 parts joined into `out` without re-encoding (same encoder settings: the concat demuxer)."""
+    ffmpeg = shutil.which("ffmpeg") or _bundled_ffmpeg()
+    listing = parts[0].parent / "parts.txt"
+    listing.write_text("".join(f"file '{p}'\n" for p in parts))
+    r = subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-f", "concat", "-safe", "0", "-i", str(listing),
+                        "-c", "copy", "-movflags", "+faststart", str(out)], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"{out}: ffmpeg could not join the rendered parts: {r.stderr.strip()}")
