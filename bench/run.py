@@ -372,7 +372,7 @@ def adversarial_classes(ref: ReferenceLaw, robot: Robot, hic: list[dict], rng, K
            "denormal q = 1e-310 (arm stretched)": vary(q=lambda kw: 1e-310 * sign(kw), qd=np.zeros(n)),
            "all inputs zero but cos_min, pivot_bound, mu_fallback": [
                {k: (np.zeros_like(np.asarray(v, float)) if k not in keep else v) for k, v in kw.items()} for kw in base],
-           "huge q = +-1e300 (libm sin/cos slow path)": vary(q=lambda kw: 1e300 * sign(kw)),
+           "huge q = +-1e300 (beyond 1e6 rad the written-out sin/cos take 0; libm had a slow path)": vary(q=lambda kw: 1e300 * sign(kw)),
            "huge references = 1e300": vary(x_des=lambda kw: np.full(6, 1e300), F_des=np.full(3, 1e300),
                                           xd_des=np.full(6, 1e300)),
            "denormal w_S and gains = 1e-310": vary(w_S=np.full(6, 1e-310), K=np.full(6, 1e-310), D=np.full(6, 1e-310))}

@@ -71,7 +71,7 @@ def classes(robot, rt_rows: np.ndarray, tilted: list[dict], low_pivot: list[dict
     w_den[:, n + 3:n + 6] = 1e-310 * np.where(np.arange(K) % 2 == 0, 1.0, -1.0)[:, None]
     out["denormal F/T torques = +-1e-310 alternating"] = (w_den, K)
     huge = np.tile(1e300 * np.where(np.arange(n) % 2 == 0, 1.0, -1.0), (K, 1))
-    out["huge q = +-1e300 from the first sample (JOINT_LIMIT: braking at libm's slow sin/cos)"] = (with_q(huge), 0)
+    out["huge q = +-1e300 from the first sample (JOINT_LIMIT: braking evaluated at q = 1e300)"] = (with_q(huge), 0)
     lead = np.vstack([path, with_q(huge)])
     out["huge q after motion (rejected, then Q_INVALID: braking from the last valid state)"] = (lead, 2 * K)
     nan = np.vstack([path, with_q(np.full((K, n), np.nan))])

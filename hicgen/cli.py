@@ -107,7 +107,7 @@ def _video(cfg, log: Path, video: Path, **kw) -> dict:
 
     try:
         r = replay(cfg, log, video, scene=scene_of_geometry(cfg.task.geometry), **{"fps": 15.0, "size": (360, 640), **kw})
-        print(f"video: {video} ({r['frames']} frames, rendered in {r['render_s']:.0f} s)")
+        print(f"video: {video} ({r['frames']} frames, rendered in {r['render_s']:.0f} s on {r['workers']} process(es))")
         return {"file": video.name, **r}
     except Exception as exc:  # noqa: BLE001
         print(f"no video: {exc}")
@@ -118,7 +118,7 @@ def _replay(args) -> int:
     from hicgen.config import load_robot_config
 
     r = _video(load_robot_config(args.config), Path(args.log), Path(args.video), fps=args.fps,
-               size=tuple(args.size))
+               size=tuple(args.size), workers=args.workers)
     return 0 if "file" in r else 1
 
 
@@ -194,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--video", default=str(ROOT / "out/demo/task.mp4"), help=".mp4 (ffmpeg) or .gif")
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--size", type=int, nargs=2, default=(540, 960), metavar=("HEIGHT", "WIDTH"))
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes rendering parts of an .mp4 (default: one per core; 1: serial)")
     p.set_defaults(func=_replay)
 
     p = sub.add_parser("view", help="MuJoCo's interactive viewer on the twin (needs a display)")
