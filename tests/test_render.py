@@ -61,18 +61,21 @@ def test_task_picture_is_lit_and_shows_the_scene(tmp_path):
     assert Image.open(r["png"]).size == (800, 360)  # two 400 px columns, one 300 px row + title room
 
 
-@pytest.mark.parametrize("suffix, workers", [(".gif", None), (".mp4", 1), (".mp4", 3)])
-def test_replay_writes_a_video_of_the_run(tmp_path, suffix, workers):
+@pytest.mark.parametrize("suffix, workers, relative", [(".gif", None, False), (".mp4", 1, False), (".mp4", 3, False),
+                                                       (".mp4", 2, True)])
+def test_replay_writes_a_video_of_the_run(tmp_path, suffix, workers, relative):
     """Every frame in order, also when an .mp4 is rendered in parts by forked workers and joined (3 parts of
-    6 frames: the cursor of the force strip moves right from frame to frame across the joins)."""
+    6 frames: the cursor of the force strip moves right from frame to frame across the joins), and with a
+    video path relative to the working directory (as `make demo` gives it)."""
     log = synthetic_log(tmp_path / "log.npz")
     video = tmp_path / f"run{suffix}"
+    arg = os.path.relpath(video, ROOT) if relative else str(video)
     code = f"""
         import json
         from hicgen.config import load_robot_config
         from hicgen.sim.replay import replay
         try:
-            r = replay(load_robot_config({str(CONFIG)!r}), {str(log)!r}, {str(video)!r}, fps=30, size=(240, 320),
+            r = replay(load_robot_config({str(CONFIG)!r}), {str(log)!r}, {arg!r}, fps=30, size=(240, 320),
                        workers={workers!r})
         except RuntimeError as exc:
             r = dict(error=str(exc))

@@ -234,7 +234,7 @@ def _concat(parts: list[Path], out: Path) -> None:
     """The .mp4 parts joined into `out` without re-encoding (same encoder settings: the concat demuxer)."""
     ffmpeg = shutil.which("ffmpeg") or _bundled_ffmpeg()
     listing = parts[0].parent / "parts.txt"
-    listing.write_text("".join(f"file '{p}'\n" for p in parts))
+    listing.write_text("".join(f"file '{p.resolve()}'\n" for p in parts))  # ffmpeg: relative to the listing
     r = subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-f", "concat", "-safe", "0", "-i", str(listing),
                         "-c", "copy", "-movflags", "+faststart", str(out)], capture_output=True, text=True)
     if r.returncode != 0:
