@@ -88,6 +88,7 @@ def test_atan2_edge_semantics():
     want = np.array([0.0, np.pi, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0, np.pi, np.nan, np.nan, 3 * np.pi / 4, -3 * np.pi / 4])
     got = _atan2(y, x)
     assert np.allclose(got, want, rtol=1e-15, atol=0.0, equal_nan=True), (got, want)
+    assert np.isnan(_atan2([np.inf, 1.0, -np.inf], [1.0, np.inf, np.inf])).all()  # documented: inf gives NaN
 
 
 def test_lower_replaces_every_trig_op_and_keeps_everything_else():

@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "974f3b7ccf7d30520adf5ea0d87f3b4d"; }
+const char *panda_build_id(void) { return "c72a241d2103fcc32a6292b43ca16226"; }

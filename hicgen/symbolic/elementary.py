@@ -16,8 +16,11 @@ Semantics at the edges (tested):
   is a fault the runtime reports (JOINT_LIMIT), and the reduction would no longer be exact. NaN and
   +-inf give NaN, like libm.
 - atan2(y, x): finite arguments with |x|, |y| < 1e300 as libm, except the signs of zero: atan2(+-0, x) is
-  +0 for x >= 0 (including x = -0) and +pi for x < 0. NaN in, NaN out.
-No branch: every path is evaluated and selected (OP_IF_ELSE_ZERO), so the time does not depend on the input.
+  +0 for x >= 0 (including x = -0) and +pi for x < 0. NaN in, NaN out; an infinite argument gives NaN
+  (the law's arguments are entries of rotation matrices).
+No data-dependent branch: the quadrant of sin/cos is computed from the bits of k by floor, and atan2's
+octant is selected by exact arithmetic blends, so the time does not depend on where the angle is (a select
+compiles to a branch, which a changing octant mispredicts).
 """
 
 from __future__ import annotations
@@ -55,9 +58,10 @@ def _horner(z, coeffs):
     return acc
 
 
-def _select(c, a, b):
-    """c ? a : b, exactly (one of the two terms is 0)."""
-    return ca.if_else(c, a, b)
+def _blend(m, a, b):
+    """m ? a : b for m in {0, 1}, in arithmetic: exact for finite a, b (one product is 0, the other the value),
+    and without the branch a compiler emits for a select (atan2's octant changes from call to call)."""
+    return m * a + (1.0 - m) * b
 
 
 def sincos(x):
@@ -70,9 +74,14 @@ def sincos(x):
     hz = 0.5 * z
     w = 1.0 - hz
     c = w + (((1.0 - w) - hz) + z * (z * _horner(z, _C)))
-    j = k - 4.0 * ca.floor(0.25 * k)  # the quadrant, 0..3 (exact: k is an integer below 2^20)
-    c0 = (j == 0) - (j == 2)  # cos(j pi/2), sin(j pi/2): -1, 0 or 1, so the products and sums are exact
-    c1 = (j == 1) - (j == 3)
+    # the quadrant k mod 4 by its two bits, without comparisons (compilers branch on ==): odd = k mod 2,
+    # sg = -1 on quadrants 2 and 3; c0, c1 = cos(k pi/2), sin(k pi/2) in {-1, 0, 1}, so the products and
+    # sums below are exact (k is an integer below 2^20, every step exact)
+    half = ca.floor(0.5 * k)
+    odd = k - 2.0 * half
+    sg = 1.0 - 2.0 * (half - 2.0 * ca.floor(0.5 * half))
+    c1 = odd * sg
+    c0 = sg - c1
     return c0 * s + c1 * c, c0 * c - c1 * s
 
 
@@ -80,17 +89,17 @@ def atan2(y, x):
     """atan2(y, x) of scalar SX."""
     ax, ay = ca.fabs(x), ca.fabs(y)
     swap = ay > ax
-    u, v = _select(swap, ax, ay), _select(swap, ay, ax)  # u <= v
+    u, v = _blend(swap, ax, ay), _blend(swap, ay, ax)  # u <= v
     a = u / (v + (v == 0))  # in [0, 1]; 0 for x = y = 0
     red = a > 0.4375
-    t = _select(red, (a - 1.0) / (a + 1.0), a)  # atan(a) = pi/4 + atan((a - 1)/(a + 1)) above 7/16
+    t = _blend(red, (a - 1.0) / (a + 1.0), a)  # atan(a) = pi/4 + atan((a - 1)/(a + 1)) above 7/16
     z = t * t
     w = z * z
     s1 = z * _horner(w, _AT[0::2])
     s2 = w * _horner(w, _AT[1::2])
-    r = ca.if_else(red, _PIO4_HI, 0.0) - ((t * (s1 + s2) - ca.if_else(red, _PIO4_LO, 0.0)) - t)
-    r = _select(swap, _PIO2_HI - (r - _PIO2_LO), r)
-    r = _select(x < 0, _PI_HI - (r - _PI_LO), r)
+    r = red * _PIO4_HI - ((t * (s1 + s2) - red * _PIO4_LO) - t)
+    r = _blend(swap, _PIO2_HI - (r - _PIO2_LO), r)
+    r = _blend(x < 0, _PI_HI - (r - _PI_LO), r)
     return (1.0 - 2.0 * (y < 0)) * r
 
 
