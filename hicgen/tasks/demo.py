@@ -4,8 +4,9 @@ seeds at 1 kHz, the same task at 300 Hz, and the wipe task; runs in parallel acr
 one log per run, plots and a picture to out/demo/ (drawn in the workers from the saved logs once every
 run is done, so the runs pack on the cores). A failed run still writes its log and summary; `passed` is
 false when any gate of any run fails (the CLI then exits non-zero).
-The CLI renders the first seed's video after the runs: rendered in a worker during the runs (tried), it
-slowed the runs beside it from ~11x to ~3.7x real time and `make demo` was no faster."""
+The CLI renders the first seed's video after the runs, in parts over the cores (hicgen.sim.replay): rendered
+in a worker during the runs (tried), it slowed the runs beside it from ~11x to ~3.7x real time and `make demo`
+was no faster."""
 
 from __future__ import annotations
 
