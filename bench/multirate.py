@@ -19,8 +19,8 @@ import numpy as np
 
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
-from hicgen.symbolic import hic_law, operational_space
-from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
+from hicgen.symbolic import elementary, hic_law, operational_space
+from hicgen.symbolic.derivation import Derivation, _flushed, _symbols, hic_inputs
 from hicgen.symbolic.linalg import ldl_forward, ldl_solve
 
 SLOW_INPUTS = ("q", "pivot_bound", "mu_fallback")
@@ -57,7 +57,7 @@ def functions(robot, primitives_dir):
     d = Derivation(robot, primitives_dir)
     p, fr, n = d.prims, robot.cfg.frames, d.n
     i = _symbols(hic_inputs(d.null_task), n)
-    q, qd = i["q"], i["qd"]
+    q, qd = _flushed(i["q"]), _flushed(i["qd"])  # as the law (hicgen/symbolic/derivation.py)
 
     # slow: B and the Lambda_S factorization with the law's damping choice
     J_S = p.J(fr.sensor, q)
@@ -66,8 +66,8 @@ def functions(robot, primitives_dir):
     _, W, (L, dd), _ = hic_law.lambda_S_factor(J_S, (L_B, d_B), i["pivot_bound"], i["mu_fallback"])
     packed = ca.vertcat(*[L_B[r][c] for r in range(n) for c in range(r)], *d_B, ca.vec(B), ca.vec(W),
                         *[L[r][c] for r in range(6) for c in range(r)], *dd)
-    slow = ca.Function("slow_factor", [i[k] for k in SLOW_INPUTS], [packed], list(SLOW_INPUTS), ["factors"],
-                       {"cse": True})
+    slow = elementary.lower(ca.Function("slow_factor", [i[k] for k in SLOW_INPUTS], [packed], list(SLOW_INPUTS),
+                                        ["factors"], {"cse": True}))  # sin, cos, atan2 written out, as the law
 
     # fast: the rest, with the factors as an input
     F = ca.SX.sym("factors", packed.size1())
@@ -82,9 +82,10 @@ def functions(robot, primitives_dir):
                      else J_S @ Binv_gamma_0)
     rhs = op.A_inv_times(a - op.Jdot_A_qdot) - JBinv_gamma_0
     tau = d._h(q, qd, arm=True) + gamma_0 + J_S.T @ (i["w_S"] + ldl_solve(Lf, ddf, rhs))
-    fast = ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True})
+    fast = elementary.lower(ca.Function("fast_hic_tau", [*i.values(), F], [tau], [*i, "factors"], ["tau"], {"cse": True}))
     ins, outs, _ = d.hic_graph()
-    exact = ca.Function("exact_hic_tau", list(ins.values()), [outs["tau"]], list(ins), ["tau"], {"cse": True})
+    exact = elementary.lower(ca.Function("exact_hic_tau", list(ins.values()), [outs["tau"]], list(ins), ["tau"],
+                                         {"cse": True}))
     return exact, slow, fast
 
 

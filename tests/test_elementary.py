@@ -30,9 +30,12 @@ def _ulps(a, ref):
     return np.abs(np.asarray(a, np.longdouble) - ref) / np.spacing(np.abs(ref.astype(np.float64)))
 
 
+PI_LD = np.longdouble("3.14159265358979323846264338327950288")  # pi to long double (np.pi is the double)
+
+
 def _near_multiples_of_pio2(rng, n, kmax):
     k = rng.integers(-kmax, kmax + 1, n).astype(np.longdouble)
-    x = (k * (np.longdouble(np.pi) / 2)).astype(np.float64)  # the doubles nearest k pi/2: reduction's worst case
+    x = (k * (PI_LD / 2)).astype(np.float64)  # the doubles nearest k pi/2: the reduction's hard cases
     return x + rng.integers(-3, 4, n) * np.spacing(np.abs(x) + 1e-300)
 
 
@@ -54,11 +57,17 @@ def test_sin_and_cos_near_multiples_of_pi_over_2_keep_their_absolute_accuracy():
     rng = np.random.default_rng(2)
     x = _near_multiples_of_pio2(rng, 20000, 600000)
     x = x[np.abs(x) < el.X_MAX]
+    x = np.concatenate([x, [45.553093477052, -45.553093477052]])  # the double nearest a multiple of pi/2 below 1e6
     s, c = _sincos(x)
     xl = x.astype(np.longdouble)
     err = max(np.abs(s - np.sin(xl)).max(), np.abs(c - np.cos(xl)).max())
     print(f"\nabsolute error near k pi/2, |x| < 1e6: {float(err):.2e}")
     assert err < 1e-15
+    # where the result is tiny, its relative error stays small too (the reduction is exact to ~1e-37 of pi/2)
+    tiny = np.abs(np.sin(xl)) < 1e-9
+    assert tiny.sum() > 100
+    rel = np.abs(s[tiny] - np.sin(xl[tiny])) / np.abs(np.sin(xl[tiny]))
+    assert float(rel.max()) < 1e-15, float(rel.max())
 
 
 def test_sin_and_cos_edge_semantics():
@@ -75,7 +84,9 @@ def test_atan2_within_a_few_ulp_of_long_double_libm_over_every_quadrant():
     y = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
     x = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
     th = rng.uniform(-np.pi, np.pi, n)   # unit vectors: what the law's rotation entries give
-    y, x = np.concatenate([y, np.sin(th), [1.0, -1.0, 3.0, 1e-300]]), np.concatenate([x, np.cos(th), [1.0, -1.0, 1.0, 1.0]])
+    wide = rng.normal(size=(2, n)) * np.exp(rng.uniform(-690, 690, (2, n)))  # |x|, |y| from 1e-300 to 1e300
+    y = np.concatenate([y, np.sin(th), wide[0], [1.0, -1.0, 3.0, 1e-300, 1e300, -1.7e308, 5e-324]])
+    x = np.concatenate([x, np.cos(th), wide[1], [1.0, -1.0, 1.0, 1.0, 1e-300, 1.7e308, -1.0]])
     u = _ulps(_atan2(y, x), np.arctan2(y.astype(np.longdouble), x.astype(np.longdouble)))
     print(f"\natan2: {u.max():.2f} ulp (numpy's libm atan2: "
           f"{_ulps(np.arctan2(y, x), np.arctan2(y.astype(np.longdouble), x.astype(np.longdouble))).max():.2f})")
@@ -88,6 +99,8 @@ def test_atan2_edge_semantics():
     want = np.array([0.0, np.pi, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0, np.pi, np.nan, np.nan, 3 * np.pi / 4, -3 * np.pi / 4])
     got = _atan2(y, x)
     assert np.allclose(got, want, rtol=1e-15, atol=0.0, equal_nan=True), (got, want)
+    zeros = (want == 0.0)
+    assert not np.signbit(got[zeros]).any(), got[zeros]  # +0, as documented (C gives -0 for atan2(-0, x > 0))
     assert np.isnan(_atan2([np.inf, 1.0, -np.inf], [1.0, np.inf, np.inf])).all()  # documented: inf gives NaN
 
 
@@ -135,12 +148,14 @@ def test_no_generated_library_calls_libm_trigonometry(shipped):
         assert f" {fn}" not in law and f"={fn}" not in law and f"({fn}" not in law, fn
 
 
-def test_flush_tiny_sets_entries_below_1e_100_to_zero_and_keeps_nan():
-    v = ca.SX.sym("v", 8)
+def test_flush_tiny_sets_entries_below_1e_60_to_zero_and_keeps_nan():
+    v = ca.SX.sym("v", 9)
     f = ca.Function("f", [v], [el.flush_tiny(v)])
-    x = np.array([1e-99, -1e-99, 9.9e-101, -1e-310, 5e-324, 0.0, np.nan, 1.0])
+    x = np.array([1e-59, -1e-59, 9.9e-61, 3e-79, -1e-310, 5e-324, 0.0, np.nan, 1.0])
     y = np.array(f(x)).ravel()
-    assert np.array_equal(y[:6], [1e-99, -1e-99, 0.0, 0.0, 0.0, 0.0]) and np.isnan(y[6]) and y[7] == 1.0
+    assert np.array_equal(y[:7], [1e-59, -1e-59, 0.0, 0.0, 0.0, 0.0, 0.0]) and np.isnan(y[7]) and y[8] == 1.0
+    # above the threshold one input's fourth power (the cos kernel's r^4, four velocity factors) stays normal
+    assert (el.TINY ** 4) > np.finfo(float).tiny * 1e60
 
 
 def test_tiny_joint_inputs_are_taken_as_zero_by_every_law_function_and_nan_stays_nan(shipped):
@@ -162,7 +177,7 @@ def test_tiny_joint_inputs_are_taken_as_zero_by_every_law_function_and_nan_stays
                 idx = rng.choice(robot.n, 3, replace=False)
                 zero, tiny, nan = (dict(kw, **{k: kw[k].copy()}) for _ in range(3))
                 zero[k][idx] = 0.0
-                tiny[k][idx] = [1e-310, -5e-324, 9e-101][trial % 3]
+                tiny[k][idx] = [1e-310, -5e-324, 9e-61, 3e-79, -2e-81, 1e-160][trial % 6]
                 nan[k][idx[0]] = np.nan
                 a, b = ctrl.law.call(name, **zero), ctrl.law.call(name, **tiny)
                 for o in a:

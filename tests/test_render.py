@@ -110,6 +110,39 @@ def test_replay_writes_a_video_of_the_run(tmp_path, suffix, workers, relative):
     assert all(b > a for a, b in zip(cursor, cursor[1:])), cursor
 
 
+def test_replay_workers_are_capped_at_the_frames_and_a_dying_worker_fails_the_replay(tmp_path):
+    """More workers than frames: one per frame, every frame once. A worker that dies (a GL driver fault, the
+    OOM killer) makes replay raise instead of waiting forever; no part is left behind."""
+    log = synthetic_log(tmp_path / "log.npz", n=100)  # 0.1 s: 3 frames at 30 fps
+    code = f"""
+        import json, os
+        from hicgen.config import load_robot_config
+        from hicgen.sim import replay as rp
+        cfg = load_robot_config({str(CONFIG)!r})
+        r = rp.replay(cfg, {str(log)!r}, {str(tmp_path / 'capped.mp4')!r}, fps=30, size=(240, 320), workers=5)
+        keep = rp._render_part
+        def dies(frames, path):
+            if frames[0] == 0:
+                os._exit(3)
+            keep(frames, path)
+        rp._render_part = dies
+        try:
+            rp.replay(cfg, {str(log)!r}, {str(tmp_path / 'dead.mp4')!r}, fps=30, size=(240, 320), workers=3)
+            err = None
+        except Exception as exc:
+            err = type(exc).__name__
+        print(json.dumps(dict(workers=r["workers"], frames=r["frames"], err=err)))
+    """
+    r = run_offscreen(code)  # ffmpeg: imageio-ffmpeg's binary is a dependency (pyproject.toml)
+    assert (r["workers"], r["frames"]) == (3, 3)
+    import imageio_ffmpeg
+
+    assert imageio_ffmpeg.count_frames_and_secs(str(tmp_path / "capped.mp4"))[0] == 3
+    assert r["err"] == "BrokenProcessPool"
+    assert not (tmp_path / "dead.mp4").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".replay-")]
+
+
 def test_replay_names_a_missing_log_array(tmp_path):
     from hicgen.sim.replay import load_log
 

@@ -117,7 +117,7 @@ HICGEN_CPU_CLONES static int casadi_f0(const casadi_real** arg, casadi_real** re
   a000=5.3731411799999997e-02;
   a001=arg[1]? arg[1][0] : 0;
   a002=casadi_fabs(a001);
-  a003=1.0000000000000000e-100;
+  a003=9.9999999999999997e-61;
   a002=(a002<a003);
   a002=(a002?a001:0);
   a001=(a001-a002);
@@ -4155,7 +4155,7 @@ HICGEN_CPU_CLONES static int casadi_f1(const casadi_real** arg, casadi_real** re
   a000=5.3731411799999997e-02;
   a001=arg[1]? arg[1][0] : 0;
   a002=casadi_fabs(a001);
-  a003=1.0000000000000000e-100;
+  a003=9.9999999999999997e-61;
   a002=(a002<a003);
   a002=(a002?a001:0);
   a001=(a001-a002);
@@ -6316,7 +6316,7 @@ HICGEN_CPU_CLONES static int casadi_f2(const casadi_real** arg, casadi_real** re
   a02=6.3661977236758138e-01;
   a03=arg[0]? arg[0][0] : 0;
   a04=casadi_fabs(a03);
-  a05=1.0000000000000000e-100;
+  a05=9.9999999999999997e-61;
   a04=(a04<a05);
   a04=(a04?a03:0);
   a03=(a03-a04);
@@ -7083,7 +7083,7 @@ HICGEN_CPU_CLONES static int casadi_f3(const casadi_real** arg, casadi_real** re
   a02=6.3661977236758138e-01;
   a03=arg[0]? arg[0][0] : 0;
   a04=casadi_fabs(a03);
-  a05=1.0000000000000000e-100;
+  a05=9.9999999999999997e-61;
   a04=(a04<a05);
   a04=(a04?a03:0);
   a03=(a03-a04);
@@ -7789,7 +7789,7 @@ HICGEN_CPU_CLONES static int casadi_f4(const casadi_real** arg, casadi_real** re
   a03=6.3661977236758138e-01;
   a04=arg[0]? arg[0][0] : 0;
   a05=casadi_fabs(a04);
-  a06=1.0000000000000000e-100;
+  a06=9.9999999999999997e-61;
   a05=(a05<a06);
   a05=(a05?a04:0);
   a04=(a04-a05);

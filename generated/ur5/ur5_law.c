@@ -118,7 +118,7 @@ HICGEN_CPU_CLONES static int casadi_f0(const casadi_real** arg, casadi_real** re
   a003=6.3661977236758138e-01;
   a004=arg[0]? arg[0][1] : 0;
   a005=casadi_fabs(a004);
-  a006=1.0000000000000000e-100;
+  a006=9.9999999999999997e-61;
   a005=(a005<a006);
   a005=(a005?a004:0);
   a004=(a004-a005);
@@ -3608,7 +3608,7 @@ HICGEN_CPU_CLONES static int casadi_f1(const casadi_real** arg, casadi_real** re
   a003=6.3661977236758138e-01;
   a004=arg[0]? arg[0][1] : 0;
   a005=casadi_fabs(a004);
-  a006=1.0000000000000000e-100;
+  a006=9.9999999999999997e-61;
   a005=(a005<a006);
   a005=(a005?a004:0);
   a004=(a004-a005);
@@ -5291,7 +5291,7 @@ HICGEN_CPU_CLONES static int casadi_f2(const casadi_real** arg, casadi_real** re
   a02=6.3661977236758138e-01;
   a03=arg[0]? arg[0][0] : 0;
   a04=casadi_fabs(a03);
-  a05=1.0000000000000000e-100;
+  a05=9.9999999999999997e-61;
   a04=(a04<a05);
   a04=(a04?a03:0);
   a03=(a03-a04);
@@ -5994,7 +5994,7 @@ HICGEN_CPU_CLONES static int casadi_f3(const casadi_real** arg, casadi_real** re
   a02=6.3661977236758138e-01;
   a03=arg[0]? arg[0][0] : 0;
   a04=casadi_fabs(a03);
-  a05=1.0000000000000000e-100;
+  a05=9.9999999999999997e-61;
   a04=(a04<a05);
   a04=(a04?a03:0);
   a03=(a03-a04);
@@ -6636,7 +6636,7 @@ HICGEN_CPU_CLONES static int casadi_f4(const casadi_real** arg, casadi_real** re
   a03=6.3661977236758138e-01;
   a04=arg[0]? arg[0][0] : 0;
   a05=casadi_fabs(a04);
-  a06=1.0000000000000000e-100;
+  a06=9.9999999999999997e-61;
   a05=(a05<a06);
   a05=(a05?a04:0);
   a04=(a04-a05);

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from concurrent.futures import ProcessPoolExecutor
 import shutil
 import subprocess
 import tempfile
@@ -115,7 +116,7 @@ class _Encoder:
         self.gif = path.suffix.lower() == ".gif"
         self.frames: list = []
         if not self.gif:
-            ffmpeg = shutil.which("ffmpeg") or _bundled_ffmpeg()
+            ffmpeg = _ffmpeg()
             if ffmpeg is None:
                 raise RuntimeError(f"{path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
                                    "or give a .gif path")
@@ -143,6 +144,18 @@ class _Encoder:
         err = self.proc.stderr.read().decode()
         if self.proc.wait() != 0:
             raise RuntimeError(f"{self.path}: ffmpeg failed: {err.strip()}")
+
+
+def _ffmpeg() -> str | None:
+    return shutil.which("ffmpeg") or _bundled_ffmpeg()
+
+
+def _cores() -> int:
+    """The cores this process may run on (affinity and cgroup cpusets), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _bundled_ffmpeg() -> str | None:
@@ -175,9 +188,13 @@ def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene
     video_path = Path(video_path)
     wall = time.perf_counter()
     if workers is None:
-        workers = min(os.cpu_count() or 1, max(1, len(times) // 60))
+        workers = min(_cores(), max(1, len(times) // 60))
+    workers = max(1, min(int(workers), len(times)))  # no empty part
     if video_path.suffix.lower() == ".gif" or "fork" not in mp.get_all_start_methods() or render.gl_in_use():
         workers = 1  # a GL context does not survive fork: render here when this process has one
+    if video_path.suffix.lower() != ".gif" and _ffmpeg() is None:  # say so once, before any worker starts
+        raise RuntimeError(f"{video_path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
+                           "or give a .gif path")
     _JOB = dict(model=model, scene=scene, log=log, times=times, idx=idx, strip=strip, x=(x0, x1), y=(y0, y1),
                 size=(h, w), fps=fps, camera=camera, t=t)
     try:
@@ -187,8 +204,9 @@ def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene
             with tempfile.TemporaryDirectory(prefix=".replay-", dir=video_path.parent) as tmp:
                 parts = [Path(tmp) / f"part{i}.mp4" for i in range(workers)]
                 chunks = np.array_split(np.arange(len(times)), workers)
-                with mp.get_context("fork").Pool(workers) as pool:
-                    pool.starmap(_render_part, list(zip(chunks, parts)))
+                # a worker that dies (a GL driver fault, the OOM killer) raises BrokenProcessPool here, not a hang
+                with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+                    list(pool.map(_render_part, chunks, parts))
                 _concat(parts, video_path)
     finally:
         _JOB = None
@@ -204,13 +222,17 @@ def _render_part(frames: np.ndarray, path: Path) -> None:
     j = _JOB
     model, log, scene, (h, w), t = j["model"], j["log"], j["scene"], j["size"], j["t"]
     (x0, x1), (y0, y1) = j["x"], j["y"]
-    renderer = render.offscreen_renderer(model, (h, w))
     import mujoco
 
+    enc = _Encoder(path, j["fps"], (h + STRIP_H, w))
+    try:
+        renderer = render.offscreen_renderer(model, (h, w))
+    except BaseException:
+        enc.close()
+        raise
     data = mujoco.MjData(model)
     opt = mujoco.MjvOption()
     opt.sitegroup[:] = 0
-    enc = _Encoder(path, j["fps"], (h + STRIP_H, w))
     try:
         for f in frames:
             tk, k = j["times"][f], j["idx"][f]
@@ -232,9 +254,10 @@ def _render_part(frames: np.ndarray, path: Path) -> None:
 
 def _concat(parts: list[Path], out: Path) -> None:
     """The .mp4 parts joined into `out` without re-encoding (same encoder settings: the concat demuxer)."""
-    ffmpeg = shutil.which("ffmpeg") or _bundled_ffmpeg()
+    ffmpeg = _ffmpeg()
     listing = parts[0].parent / "parts.txt"
-    listing.write_text("".join(f"file '{p.resolve()}'\n" for p in parts))  # ffmpeg: relative to the listing
+    quoted = (str(p.resolve()).replace("'", "'\\''") for p in parts)  # the concat syntax's quoting of '
+    listing.write_text("".join(f"file '{q}'\n" for q in quoted))  # absolute: ffmpeg reads them relative to the listing
     r = subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-f", "concat", "-safe", "0", "-i", str(listing),
                         "-c", "copy", "-movflags", "+faststart", str(out)], capture_output=True, text=True)
     if r.returncode != 0:

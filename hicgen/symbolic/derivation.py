@@ -45,7 +45,7 @@ def _function(name, inputs, outputs, cse=True, inline_trig=True):
 
 
 def _flushed(v):
-    """A joint input with entries below 1e-100 in magnitude set to 0 (elementary.flush_tiny: no denormal
+    """A joint input with entries below 1e-60 in magnitude set to 0 (elementary.flush_tiny: no denormal
     arithmetic from a resting arm or a denormal sample, without FTZ/DAZ)."""
     return elementary.flush_tiny(v)
 

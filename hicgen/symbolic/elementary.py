@@ -1,7 +1,7 @@
 """sin, cos and atan2 written out in SX arithmetic, and the pass that puts them in place of libm's.
 
 Why: in hic_tau the 7 sincos and 4 atan2 calls were ~1400 of ~6100 x86 instructions per call (callgrind),
-and each call spills every live xmm register (all are caller-saved). Written out, they are ~60 SX
+and each call spills every live xmm register (all are caller-saved). Written out, they are ~65 SX
 operations per angle that the compiler schedules with the rest of the law, and the generated code's
 results no longer depend on the libm it is linked with.
 
@@ -12,12 +12,13 @@ Cody-Waite reduction by pi/2 in three parts. Accuracy, measured against long-dou
 atan2 within 2.5 ulp (libm: 0.5 ulp); in the law this is ~1e-16 relative, far below its conditioning.
 
 Semantics at the edges (tested):
-- sin, cos: for |x| > X_MAX (1e6 rad) the argument is taken as 0 (sin 0, cos 1): a joint angle that large
-  is a fault the runtime reports (JOINT_LIMIT), and the reduction would no longer be exact. NaN and
-  +-inf give NaN, like libm.
-- atan2(y, x): finite arguments with |x|, |y| < 1e300 as libm, except the signs of zero: atan2(+-0, x) is
-  +0 for x >= 0 (including x = -0) and +pi for x < 0. NaN in, NaN out; an infinite argument gives NaN
-  (the law's arguments are entries of rotation matrices).
+- sin, cos: for |x| >= X_MAX (1e6 rad) the argument is taken as 0 (sin 0, cos 1): a joint angle that large
+  is a fault the runtime reports (JOINT_LIMIT: no robot's limits may reach 1e5 rad, hicgen.robot), and the
+  reduction would no longer be exact. The law's torque there is finite but computed at q = 0 for that joint
+  (the runtime brakes). NaN and +-inf give NaN, like libm. sin(-0) is +0 (libm: -0).
+- atan2(y, x): any finite arguments as libm, except the signs of zero: atan2(+-0, x) is +0 for x >= 0
+  (including x = -0) and +pi for x < 0. NaN in, NaN out; an infinite argument gives NaN (the law's
+  arguments are entries of rotation matrices).
 No data-dependent branch: the quadrant of sin/cos is computed from the bits of k by floor, and atan2's
 octant is selected by exact arithmetic blends, so the time does not depend on where the angle is (a select
 compiles to a branch, which a changing octant mispredicts).
@@ -28,7 +29,7 @@ from __future__ import annotations
 import casadi as ca
 
 X_MAX = 1.0e6  # |x| beyond this: the argument of sin/cos is taken as 0 (the reduction is exact below it)
-TINY = 1.0e-100  # joint positions and velocities below this in magnitude are taken as 0 (flush_tiny)
+TINY = 1.0e-60  # joint positions and velocities below this in magnitude are taken as 0 (flush_tiny)
 
 # pi/2 in three parts: P1 and P2 have 33 significant bits, so k*P1 and k*P2 are exact for |k| < 2^20
 # (|x| < 1.6e6); P2T is the tail. fdlibm's pio2_1, pio2_2, pio2_2t.
@@ -107,8 +108,10 @@ def flush_tiny(v):
     """v with every entry of magnitude below TINY set to 0 (NaN stays NaN): the law's joint inputs. A resting
     arm's velocity estimate or a denormal joint sample would otherwise make the law's products denormal,
     which costs up to 1.8x the nominal time on x86 without FTZ/DAZ (the runtime sets them; a caller of the
-    bare law functions may not). 1e-100 rad or rad/s is zero for any purpose, and products of two or three
-    such values stay normal numbers."""
+    bare law functions may not). 1e-60 rad or rad/s is zero for any purpose, and the law's highest powers
+    of one joint input (r^4 in the cos kernel, four velocity and sine factors in C(q, qd) qd) stay normal
+    numbers above it (1e-240 > 2.2e-308); at 1e-100 the band 2e-81..5e-77 still made denormal fourth
+    powers. Products of several joints' tiny values can still underflow: FTZ/DAZ covers those."""
     return ca.vertcat(*[v[k] - ca.if_else(ca.fabs(v[k]) < TINY, v[k], 0.0) for k in range(v.numel())])
 
 
