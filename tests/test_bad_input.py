@@ -162,3 +162,5 @@ def test_a_revolute_joint_limit_outside_the_exact_range_of_the_generated_sin_cos
     urdf.write_text(text[:lo] + limit + text[end:])
     with pytest.raises(ConfigError, match=r"lwr4plus\.urdf: revolute joint 'a1' has limits .* within \+-100000 rad"):
         Robot.load(path)
+    urdf.write_text(text[:lo] + 'lower="-1e5"' + text[end:])
+    assert Robot.load(path).q_lower[0] == -1e5  # the bound itself is accepted

@@ -185,3 +185,17 @@ def test_tiny_joint_inputs_are_taken_as_zero_by_every_law_function_and_nan_stays
                 assert any(np.isnan(np.asarray(v)).any() for v in ctrl.law.call(name, **nan).values()), (name, k)
                 checked += 1
     assert checked >= 6 * 5
+
+
+def _ops(f):
+    return [f.instruction_id(k) for k in range(f.n_instructions())]
+
+
+def test_the_quadrant_and_octant_are_chosen_without_selects_or_equality_tests():
+    """docs/law.md: no data-dependent branch. gcc compiles `==` and `c ? x : 0` into branches; sin/cos keep one
+    select (the |x| >= 1e6 clamp, the same branch for every sane input) and no ==; atan2 no select and one ==
+    (v == 0, true only for x = y = 0)."""
+    s, a = _ops(SINCOS), _ops(ATAN2)
+    assert s.count(ca.OP_EQ) == 0 and s.count(ca.OP_IF_ELSE_ZERO) == 1, (s.count(ca.OP_EQ), s.count(ca.OP_IF_ELSE_ZERO))
+    assert a.count(ca.OP_IF_ELSE_ZERO) == 0 and a.count(ca.OP_EQ) == 1
+    assert ca.OP_FLOOR in s  # the quadrant's bits

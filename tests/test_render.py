@@ -143,6 +143,24 @@ def test_replay_workers_are_capped_at_the_frames_and_a_dying_worker_fails_the_re
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".replay-")]
 
 
+def test_replay_renders_in_this_process_when_it_already_has_a_gl_context(tmp_path):
+    """A GL context does not survive fork: after this process rendered, replay stays serial (and works)."""
+    log = synthetic_log(tmp_path / "log.npz", n=200)
+    r = run_offscreen(f"""
+        import json
+        from hicgen.config import load_robot_config
+        from hicgen.sim import render, twin
+        from hicgen.sim.replay import replay
+        cfg = load_robot_config({str(CONFIG)!r})
+        model = twin.build_model(cfg)
+        render.render_frames(model, [render.full_qpos(model, cfg.q_home)], size=(120, 160))
+        r = replay(cfg, {str(log)!r}, {str(tmp_path / 'v.mp4')!r}, fps=30, size=(240, 320), workers=2)
+        print(json.dumps(dict(workers=r["workers"], frames=r["frames"], gl=render.gl_in_use())))
+    """)
+    assert r == dict(workers=1, frames=6, gl=True)
+    assert (tmp_path / "v.mp4").stat().st_size > 1000
+
+
 def test_replay_names_a_missing_log_array(tmp_path):
     from hicgen.sim.replay import load_log
 
