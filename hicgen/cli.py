@@ -95,23 +95,39 @@ def _demo(args) -> int:
     out = Path(args.out) if args.out else ROOT / "out" / "demo"
     summary = run_demo(ctrl.robot.cfg, ctrl, out, seeds=tuple(range(args.seeds)), render=not args.no_render)
     if not args.no_render and args.seeds:
+        from hicgen.tasks.experiment import dumps
+
         summary["video"] = _video(ctrl.robot.cfg, out / "log_seed0.npz", out / "task.mp4")
+        (out / "summary.json").write_text(dumps(summary))  # with the video's outcome
     print_summary(summary, out)
-    return 0 if summary["passed"] else 1  # a failed gate fails `hicgen demo` / `make demo`
+    if "error" in summary.get("video", {}):
+        print(f"FAILED: the video did not render ({summary['video']['error']}); the logs and summary are written")
+    return demo_exit_code(summary)
+
+
+def demo_exit_code(summary: dict) -> int:
+    """1 when a gate failed or the video failed to render (a missing GL backend or ffmpeg is a note, not a
+    failure); the summary and the logs are written either way."""
+    return 0 if summary["passed"] and "error" not in summary.get("video", {}) else 1
 
 
 def _video(cfg, log: Path, video: Path, **kw) -> dict:
-    """The run's video (hicgen.sim.replay); a missing GL backend or encoder is a note, not a failure."""
-    from hicgen.sim.replay import replay
+    """The run's video (hicgen.sim.replay): {"file", ...}; a missing GL backend or ffmpeg is {"note"}, any other
+    failure {"error"} (printed; `hicgen demo` then exits 1)."""
+    from hicgen.sim.render import NoRenderer
+    from hicgen.sim.replay import NoEncoder, replay
     from hicgen.tasks.geometry import scene_of_geometry
 
     try:
         r = replay(cfg, log, video, scene=scene_of_geometry(cfg.task.geometry), **{"fps": 15.0, "size": (360, 640), **kw})
         print(f"video: {video} ({r['frames']} frames, rendered in {r['render_s']:.0f} s on {r['workers']} process(es))")
         return {"file": video.name, **r}
-    except Exception as exc:  # noqa: BLE001
+    except (NoRenderer, NoEncoder) as exc:
         print(f"no video: {exc}")
         return {"note": f"no video: {exc}"}
+    except Exception as exc:  # noqa: BLE001  (reported, and the demo fails: a broken render is a defect)
+        print(f"video FAILED: {type(exc).__name__}: {exc}")
+        return {"error": f"{type(exc).__name__}: {exc}"}
 
 
 def _replay(args) -> int:

@@ -193,3 +193,27 @@ def test_object_pose_round_trips_through_its_planar_joints():
     p = R.T @ (data.xpos[b] - np.array(cfg.frames.b_p_ws))
     m = R.T @ data.xmat[b].reshape(3, 3)
     np.testing.assert_allclose(np.r_[p, np.arctan2(m[1, 0], m[0, 0])], pose, atol=1e-12)
+
+
+def test_a_broken_video_fails_the_demo_and_a_missing_tool_is_a_note(tmp_path, monkeypatch):
+    """hicgen.cli._video: a missing GL backend or ffmpeg is a note (the demo passes on its gates); any other
+    failure of the render (a bad log, a worker that dies, ffmpeg failing to join) is an error and
+    `hicgen demo` exits 1 (demo_exit_code), with the summary still written by the caller."""
+    from hicgen import cli
+    from hicgen.config import load_robot_config
+    from hicgen.sim import render, replay
+
+    cfg = load_robot_config(CONFIG)
+    np.savez(tmp_path / "bad.npz", t=np.zeros(3))  # no q
+    bad = cli._video(cfg, tmp_path / "bad.npz", tmp_path / "v.mp4")
+    assert "error" in bad and "no array 'q'" in bad["error"]
+    assert cli.demo_exit_code({"passed": True, "video": bad}) == 1
+    for exc in (render.NoRenderer("no GL"), replay.NoEncoder("no ffmpeg")):
+        def raises(*a, _exc=exc, **k):
+            raise _exc
+        monkeypatch.setattr(replay, "replay", raises)
+        note = cli._video(cfg, tmp_path / "bad.npz", tmp_path / "v.mp4")
+        assert "note" in note and "error" not in note
+        assert cli.demo_exit_code({"passed": True, "video": note}) == 0
+    assert cli.demo_exit_code({"passed": False, "video": {"file": "task.mp4"}}) == 1
+    assert cli.demo_exit_code({"passed": True}) == 0

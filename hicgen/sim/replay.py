@@ -108,6 +108,18 @@ def _label(img: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(im)
 
 
+class NoEncoder(RuntimeError):
+    """No ffmpeg for an .mp4: the message says what to install (a missing tool, not a failed render)."""
+
+
+def _require_ffmpeg(path: Path) -> str:
+    ffmpeg = _ffmpeg()
+    if ffmpeg is None:
+        raise NoEncoder(f"{path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
+                        "or give a .gif path")
+    return ffmpeg
+
+
 class _Encoder:
     """Frames (h, w, 3 uint8) to .mp4 (ffmpeg) or .gif (Pillow)."""
 
@@ -116,10 +128,7 @@ class _Encoder:
         self.gif = path.suffix.lower() == ".gif"
         self.frames: list = []
         if not self.gif:
-            ffmpeg = _ffmpeg()
-            if ffmpeg is None:
-                raise RuntimeError(f"{path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
-                                   "or give a .gif path")
+            ffmpeg = _require_ffmpeg(path)
             h, w = size
             self.proc = subprocess.Popen(
                 [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
@@ -174,7 +183,8 @@ def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene
     """Render the run in log_path (npz, see the module doc) to video_path (.mp4 or .gif) at `fps`
     frames per second of video, `speed` simulated seconds per video second. workers: processes for an .mp4
     (default: one per core, at most one per 60 frames; 1 = in this process). Returns
-    {"video", "frames", "fps", "seconds_rendered", "render_s", "workers"}; NoRenderer without a GL backend."""
+    {"video", "frames", "fps", "seconds_rendered", "render_s", "workers"}; NoRenderer without a GL backend,
+    NoEncoder without ffmpeg for an .mp4; any other exception is a failed render."""
     global _JOB
     scene = scene or twin.SceneParams()
     log = load_log(log_path)
@@ -192,9 +202,8 @@ def replay(cfg: RobotConfig, log_path: str | Path, video_path: str | Path, scene
     workers = max(1, min(int(workers), len(times)))  # no empty part
     if video_path.suffix.lower() == ".gif" or "fork" not in mp.get_all_start_methods() or render.gl_in_use():
         workers = 1  # a GL context does not survive fork: render here when this process has one
-    if video_path.suffix.lower() != ".gif" and _ffmpeg() is None:  # say so once, before any worker starts
-        raise RuntimeError(f"{video_path}: writing .mp4 needs ffmpeg on PATH (Debian: apt-get install ffmpeg); "
-                           "or give a .gif path")
+    if video_path.suffix.lower() != ".gif":
+        _require_ffmpeg(video_path)  # say so once, before any worker starts
     _JOB = dict(model=model, scene=scene, log=log, times=times, idx=idx, strip=strip, x=(x0, x1), y=(y0, y1),
                 size=(h, w), fps=fps, camera=camera, t=t)
     try:
@@ -254,7 +263,7 @@ def _render_part(frames: np.ndarray, path: Path) -> None:
 
 def _concat(parts: list[Path], out: Path) -> None:
     """The .mp4 parts joined into `out` without re-encoding (same encoder settings: the concat demuxer)."""
-    ffmpeg = _ffmpeg()
+    ffmpeg = _require_ffmpeg(out)
     listing = parts[0].parent / "parts.txt"
     quoted = (str(p.resolve()).replace("'", "'\\''") for p in parts)  # the concat syntax's quoting of '
     listing.write_text("".join(f"file '{q}'\n" for q in quoted))  # absolute: ffmpeg reads them relative to the listing
