@@ -20,7 +20,7 @@ import numpy as np
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.symbolic import elementary, hic_law, operational_space
-from hicgen.symbolic.derivation import Derivation, _flushed, _symbols, hic_inputs
+from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
 from hicgen.symbolic.linalg import ldl_forward, ldl_solve
 
 SLOW_INPUTS = ("q", "pivot_bound", "mu_fallback")
@@ -57,7 +57,7 @@ def functions(robot, primitives_dir):
     d = Derivation(robot, primitives_dir)
     p, fr, n = d.prims, robot.cfg.frames, d.n
     i = _symbols(hic_inputs(d.null_task), n)
-    q, qd = _flushed(i["q"]), _flushed(i["qd"])  # as the law (hicgen/symbolic/derivation.py)
+    q, qd = elementary.flush_tiny(i["q"]), elementary.flush_tiny(i["qd"])  # as the law (hicgen/symbolic/derivation.py)
 
     # slow: B and the Lambda_S factorization with the law's damping choice
     J_S = p.J(fr.sensor, q)

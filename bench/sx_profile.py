@@ -14,7 +14,7 @@ from collections import Counter
 import casadi as ca
 
 from hicgen.symbolic import elementary, hic_law, operational_space
-from hicgen.symbolic.derivation import Derivation, _flushed, _symbols, hic_inputs
+from hicgen.symbolic.derivation import Derivation, _symbols, hic_inputs
 from hicgen.symbolic.linalg import ldl_forward, ldl_raised, ldl_solve, min_of, scale_rows, symmetric_product
 from hicgen.symbolic.primitives import Primitives
 
@@ -40,7 +40,7 @@ def hic_blocks(robot, primitives_dir, source: str | None = None) -> dict:
     p, fr, n = d.prims, robot.cfg.frames, d.n
     elbow = d.null_task == "elbow"
     i = _symbols(hic_inputs(d.null_task), n)
-    q, qd = _flushed(i["q"]), _flushed(i["qd"])  # as the law: entries below 1e-100 taken as 0
+    q, qd = elementary.flush_tiny(i["q"]), elementary.flush_tiny(i["qd"])  # as the law: entries below 1e-60 taken as 0
     ins = list(i.values())
     L4, L5 = robot.cfg.null_space.frames() if elbow else (None, None)
 

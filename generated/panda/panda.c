@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "f832e406a22dd25314428fe176b1d2c9"; }
+const char *panda_build_id(void) { return "1cec651939fe54ad959c342ed0a26b24"; }

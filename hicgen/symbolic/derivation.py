@@ -10,6 +10,7 @@ import casadi as ca
 
 from hicgen.robot import Robot
 from hicgen.symbolic import approach, elementary, ft_sensor, hic_law, null_space, operational_space
+from hicgen.symbolic.elementary import flush_tiny  # joint inputs below 1e-60 taken as 0 (no denormals)
 from hicgen.symbolic.euler import zyx_from_R
 from hicgen.symbolic.linalg import min_of
 from hicgen.symbolic.primitives import Primitives
@@ -42,12 +43,6 @@ def _function(name, inputs, outputs, cse=True, inline_trig=True):
     """inline_trig: sin, cos and atan2 written out in SX arithmetic (hicgen/symbolic/elementary.py), not libm calls."""
     f = ca.Function(name, list(inputs.values()), list(outputs.values()), list(inputs), list(outputs), {"cse": cse})
     return elementary.lower(f, cse) if inline_trig else f
-
-
-def _flushed(v):
-    """A joint input with entries below 1e-60 in magnitude set to 0 (elementary.flush_tiny: no denormal
-    arithmetic from a resting arm or a denormal sample, without FTZ/DAZ)."""
-    return elementary.flush_tiny(v)
 
 
 class Derivation:
@@ -89,7 +84,7 @@ class Derivation:
         factors J_S B^-1 J_S^T + E, E >= 0 diagonal on the short pivots only (docs/law.md, "Damping");
         pivot_min is the smallest pivot as computed."""
         i = _symbols(hic_inputs(self.null_task), self.n)
-        q, qd, frames = _flushed(i["q"]), _flushed(i["qd"]), self.cfg.frames
+        q, qd, frames = flush_tiny(i["q"]), flush_tiny(i["qd"]), self.cfg.frames
         op = operational_space.operational_state(self.prims, frames, self.ws_R_b, self.b_p_ws, q, qd, i["cos_min"])
         ws_F = self.ws_R_b @ i["w_S"][0:3]
         a = hic_law.a_cmd(op.x, op.xd, ws_F, i["x_des"], i["xd_des"], i["xdd_des"], i["F_des"], i["s"],
@@ -115,25 +110,25 @@ class Derivation:
 
     def approach_tau(self) -> ca.Function:
         i = _symbols(APPROACH_INPUTS, self.n)
-        q, qd = _flushed(i["q"]), _flushed(i["qd"])
+        q, qd = flush_tiny(i["q"]), flush_tiny(i["qd"])
         tau = approach.approach_tau(self.prims.M(q), self._h(q, qd), qd, i["q_d"], i["qd_d"], i["qdd_d"], q,
                                     i["K_p"], i["K_d"])
         return self._function("approach_tau", i, {"tau": tau})
 
     def ft_wrench(self) -> ca.Function:
         i = _symbols(FT_INPUTS, self.n)
-        _, b_R_S = self.prims.pose(self.cfg.frames.sensor, _flushed(i["q"]))
+        _, b_R_S = self.prims.pose(self.cfg.frames.sensor, flush_tiny(i["q"]))
         return self._function("ft_wrench", i, {"w_S": ft_sensor.contact_wrench(b_R_S, self.g_b, i["w_meas"], i["theta"])})
 
     def ft_gravity(self) -> ca.Function:
         """b_R_S and gravity in S axes, s_g = S_R_b g_b: the regressor's input (seed, F/T calibration)."""
         q = ca.SX.sym("q", self.n)
-        _, b_R_S = self.prims.pose(self.cfg.frames.sensor, _flushed(q))
+        _, b_R_S = self.prims.pose(self.cfg.frames.sensor, flush_tiny(q))
         return self._function("ft_gravity", {"q": q}, dict(b_R_S=b_R_S, s_g=b_R_S.T @ self.g_b))
 
     def forward_kinematics(self) -> ca.Function:
         q = ca.SX.sym("q", self.n)
-        b_p_E, b_R_E = self.prims.pose(self.cfg.frames.end_effector, _flushed(q))
+        b_p_E, b_R_E = self.prims.pose(self.cfg.frames.end_effector, flush_tiny(q))
         Phi, _ = zyx_from_R(self.ws_R_b @ b_R_E)
         x = ca.vertcat(self.ws_R_b @ (b_p_E - self.b_p_ws), Phi)
         return self._function("forward_kinematics", {"q": q}, dict(x=x, b_p_E=b_p_E))
