@@ -198,4 +198,4 @@ def test_the_quadrant_and_octant_are_chosen_without_selects_or_equality_tests():
     s, a = _ops(SINCOS), _ops(ATAN2)
     assert s.count(ca.OP_EQ) == 0 and s.count(ca.OP_IF_ELSE_ZERO) == 1, (s.count(ca.OP_EQ), s.count(ca.OP_IF_ELSE_ZERO))
     assert a.count(ca.OP_IF_ELSE_ZERO) == 0 and a.count(ca.OP_EQ) == 1
-    assert ca.OP_FLOOR in s  # the quadrant's bits
+    assert ca.OP_FLOOR not in s  # k and its quadrant are rounded by the 1.5 * 2^52 shift (no libm floor)

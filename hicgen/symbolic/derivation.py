@@ -51,6 +51,7 @@ class Derivation:
     def __init__(self, robot: Robot, primitives_dir, prefix: str = "", cse: bool = True, inline_trig: bool = True):
         self.robot, self.cfg, self.prefix, self.cse = robot, robot.cfg, prefix, cse
         self.inline_trig = inline_trig
+        self.raw: dict[str, ca.Function] = {}  # short name -> the function with casadi's sin, cos, atan2
         self.prims = Primitives(primitives_dir)
         self.n = self.prims.nv
         if self.n != robot.n:
@@ -62,7 +63,13 @@ class Derivation:
         self.b_p_ws = ca.DM(robot.ws.b_p_ws)
 
     def _function(self, name, inputs, outputs):
-        return _function(self.prefix + name, inputs, outputs, self.cse, self.inline_trig)
+        self.raw[name] = _function(self.prefix + name, inputs, outputs, self.cse, inline_trig=False)
+        return elementary.lower(self.raw[name], self.cse) if self.inline_trig else self.raw[name]
+
+    def core(self, name: str):
+        """(core, hoisted) of a function built before: elementary.lower(..., hoist=True), the law with the
+        sin and cos of its joint inputs as extra inputs (what the generated C computes, hicgen/codegen/vtrig.py)."""
+        return elementary.lower(self.raw[name], self.cse, hoist=True)
 
     def _h(self, q, qd, arm: bool = False):
         """C(q, qd) qd [+ G(q)]; C of the arm up to S for the HIC law (the payload is sensed), G whole."""

@@ -19,9 +19,15 @@ Semantics at the edges (tested):
 - atan2(y, x): any finite arguments as libm, except the signs of zero: atan2(+-0, x) is +0 for x >= 0
   (including x = -0) and +pi for x < 0. NaN in, NaN out; an infinite argument gives NaN (the law's
   arguments are entries of rotation matrices).
-No data-dependent branch: the quadrant of sin/cos is computed from the bits of k by floor, and atan2's
-octant is selected by exact arithmetic blends, so the time does not depend on where the angle is (a select
-compiles to a branch, which a changing octant mispredicts).
+No data-dependent branch: the quadrant of sin/cos is computed from k by exact arithmetic (k rounded with
+the 1.5 * 2^52 shift, no floor, no comparison), and atan2's octant is selected by exact arithmetic blends, so
+the time does not depend on where the angle is (a select compiles to a branch, which a changing octant
+mispredicts).
+
+The sin and cos of a joint input are not computed in the law's scalar code at all: `lower(f, hoist=True)`
+returns the law with them as extra inputs, and the generated C computes them first, four lanes at a time,
+with the same operations in the same order as `sincos(flush_tiny(x))` here (hicgen/codegen/vtrig.py): the
+C and the law's .casadi graph agree bit for bit (tests/test_vtrig.py).
 """
 
 from __future__ import annotations
@@ -59,6 +65,16 @@ def _horner(z, coeffs):
     return acc
 
 
+ROUND_SHIFT = 6755399441055744.0  # 1.5 * 2^52
+
+
+def _round(t):
+    """t rounded to the nearest integer (ties to even), for |t| < 2^51: t + 1.5 * 2^52 lands where the doubles
+    are the integers, and taking the shift away again is exact. No floor (a libm call without SSE4.1) and no
+    comparison. Written `+ (-shift)`: casadi folds `(t + c) - c` back into t."""
+    return (t + ROUND_SHIFT) + (-ROUND_SHIFT)
+
+
 def _blend(m, a, b):
     """m ? a : b for m in {0, 1}, in arithmetic: exact for finite a, b (one product is 0, the other the value),
     and without the branch a compiler emits for a select (atan2's octant changes from call to call)."""
@@ -68,21 +84,20 @@ def _blend(m, a, b):
 def sincos(x):
     """(sin x, cos x) of a scalar SX, sharing one reduction."""
     x = x - ca.if_else(ca.fabs(x) < X_MAX, 0.0, x)  # x, or 0 beyond X_MAX; NaN and inf stay NaN
-    k = ca.floor(x * _INV_PIO2 + 0.5)
+    k = _round(x * _INV_PIO2)
     r = ((x - k * _P1) - k * _P2) - k * _P2T
     z = r * r
     s = r + (z * r) * (_S[0] + z * _horner(z, _S[1:]))
     hz = 0.5 * z
     w = 1.0 - hz
     c = w + (((1.0 - w) - hz) + z * (z * _horner(z, _C)))
-    # the quadrant k mod 4 by its two bits, without comparisons (compilers branch on ==): odd = k mod 2,
-    # sg = -1 on quadrants 2 and 3; c0, c1 = cos(k pi/2), sin(k pi/2) in {-1, 0, 1}, so the products and
-    # sums below are exact (k is an integer below 2^20, every step exact)
-    half = ca.floor(0.5 * k)
-    odd = k - 2.0 * half
-    sg = 1.0 - 2.0 * (half - 2.0 * ca.floor(0.5 * half))
-    c1 = odd * sg
-    c0 = sg - c1
+    # the quadrant without comparisons (compilers branch on ==): j = k - 4 round(k/4) in {-2, ..., 2} is k mod 4
+    # (j = +-2 both mean quadrant 2), and c0, c1 = cos(j pi/2), sin(j pi/2) = 1 - |j|, j (2 - |j|), in {-1, 0, 1};
+    # k is an integer below 2^20, so every step is exact
+    j = k - 4.0 * _round(0.25 * k)
+    aj = ca.fabs(j)
+    c0 = 1.0 - aj
+    c1 = j * (2.0 - aj)
     return c0 * s + c1 * c, c0 * c - c1 * s
 
 
@@ -115,14 +130,33 @@ def flush_tiny(v):
     return ca.vertcat(*[v[k] - ca.if_else(ca.fabs(v[k]) < TINY, v[k], 0.0) for k in range(v.numel())])
 
 
-def lower(f: ca.Function, cse: bool = True) -> ca.Function:
+def _input_of_flushed(arg, nz_in) -> tuple[int, int] | None:
+    """(input, entry) if arg is exactly flush_tiny(x) of one input entry x, else None."""
+    syms = ca.symvar(arg)
+    if len(syms) != 1:
+        return None
+    for i, entries in enumerate(nz_in):
+        for k, x in enumerate(entries):
+            if ca.is_equal(x, syms[0]) and ca.is_equal(arg, flush_tiny(x), 4):
+                return i, k
+    return None
+
+
+def lower(f: ca.Function, cse: bool = True, hoist: bool = False):
     """f with every sin, cos and atan2 of its SX algorithm replaced by the functions above (sin and cos
-    of one argument share the reduction); every other operation is rebuilt as it was."""
+    of one argument share the reduction); every other operation is rebuilt as it was.
+
+    hoist=True: returns (core, hoisted). The sin and cos of every flushed input entry, flush_tiny(x) with x
+    an entry of an input (the joint angles), are two extra inputs of core instead, `vtrig_sin` and
+    `vtrig_cos` (one entry per hoisted x), and hoisted lists those x as (input index, entry index), sorted, in
+    that order. core(inputs..., sin, cos) with sin, cos = sincos(flush_tiny(x)) is f, operation for operation:
+    the generated C computes them first, vectorized (hicgen/codegen/vtrig.py)."""
     ins = f.sx_in()
     nz_in = [[ins[i].nz[k] for k in range(ins[i].nnz())] for i in range(len(ins))]
     outs = [[ca.SX(0)] * f.sparsity_out(i).nnz() for i in range(f.n_out())]
     w: dict[int, ca.SX] = {}
     trig: dict[int, tuple] = {}
+    hoisted: dict[tuple[int, int], tuple] = {}
     for k in range(f.n_instructions()):
         op, i_in, i_out = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_INPUT:
@@ -135,7 +169,13 @@ def lower(f: ca.Function, cse: bool = True) -> ca.Function:
             arg = w[i_in[0]]
             key = arg.element_hash()
             if key not in trig:
-                trig[key] = (arg, sincos(arg))  # keep arg alive: the hash is its node's address
+                entry = _input_of_flushed(arg, nz_in) if hoist else None
+                if entry is not None:
+                    if entry not in hoisted:
+                        hoisted[entry] = (ca.SX.sym(f"vtrig_sin_{len(hoisted)}"), ca.SX.sym(f"vtrig_cos_{len(hoisted)}"))
+                    trig[key] = (arg, hoisted[entry])
+                else:
+                    trig[key] = (arg, sincos(arg))  # keep arg alive: the hash is its node's address
             w[i_out[0]] = trig[key][1][0 if op == ca.OP_SIN else 1]
         elif op == ca.OP_ATAN2:
             w[i_out[0]] = atan2(w[i_in[0]], w[i_in[1]])
@@ -147,4 +187,11 @@ def lower(f: ca.Function, cse: bool = True) -> ca.Function:
             w[i_out[0]] = ca.SX.binary(op, w[i_in[0]], w[i_in[1]])
     res = [ca.SX(f.sparsity_out(i), ca.vertcat(*outs[i])) if outs[i] else ca.SX(f.sparsity_out(i))
            for i in range(f.n_out())]
-    return ca.Function(f.name(), ins, res, f.name_in(), f.name_out(), {"cse": cse})
+    if not hoist:
+        return ca.Function(f.name(), ins, res, f.name_in(), f.name_out(), {"cse": cse})
+    order = sorted(hoisted)
+    sin_in = ca.vertcat(*[hoisted[e][0] for e in order]) if hoisted else ca.SX(0, 1)
+    cos_in = ca.vertcat(*[hoisted[e][1] for e in order]) if hoisted else ca.SX(0, 1)
+    core = ca.Function(f.name() + "_vtrig_core", [*ins, sin_in, cos_in], res,
+                       [*f.name_in(), "vtrig_sin", "vtrig_cos"], f.name_out(), {"cse": cse})
+    return core, order
