@@ -132,3 +132,30 @@ def test_chain_rejects_a_tree(tmp_path):
     path.write_text(tree.replace("{links}", "\n  ".join(_link(f"link{i}", i) for i in range(1, 6))))
     with pytest.raises(ValueError, match="tree.urdf: not a serial chain"):
         chain.chain_functions(path, FRAMES)
+
+
+def test_the_vectorized_joint_sincos_is_exact_on_every_joint_kind(model, primitives):
+    """hicgen/codegen/vtrig.py on this chain: the sin and cos of the flushed joint angles move to the vector
+    prelude (elementary.lower(hoist=True)) where the graph takes them of flush_tiny(q_k) itself; whatever else
+    (the prismatic joint, an angle the graph negates or scales) stays scalar; core(q, sincos) equals the whole
+    lowered graph bit for bit."""
+    from hicgen.symbolic import elementary as el
+
+    n = model.nv
+    q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
+    qf, vf = el.flush_tiny(q), el.flush_tiny(v)
+    outs = [primitives["M"](qf), primitives["C_qdot"](qf, vf), *primitives["pose_tool"](qf), primitives["J_tool"](qf)]
+    f = ca.Function("f", [q, v], outs)
+    full = el.lower(f)
+    core, hoisted = el.lower(f, hoist=True)
+    revolute = [k for k, j in enumerate(model.joints[1:]) if j.shortname() != "JointModelPX"]
+    assert hoisted and {k for _, k in hoisted} <= set(revolute) and all(i == 0 for i, _ in hoisted), hoisted
+    sincos = ca.Function("sc", [x := ca.SX.sym("x")], list(el.sincos(el.flush_tiny(x))))
+    rng = np.random.default_rng(7)
+    for trial in range(100):
+        qq, vv = rng.uniform(-3, 3, n), rng.normal(0, 1.5, n)
+        if trial % 4 == 0:
+            qq[rng.integers(n)] = [np.nan, 1e-310, 2e6, -0.0][trial // 4 % 4]
+        s, c = zip(*[[float(t) for t in sincos(qq[k])] for _, k in hoisted])
+        for a, b in zip(full(qq, vv), core(qq, vv, np.array(s), np.array(c))):
+            assert np.array_equal(np.array(a), np.array(b), equal_nan=True), trial

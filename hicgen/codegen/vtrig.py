@@ -1,0 +1,208 @@
+"""The sin and cos of the joint inputs, computed first and four lanes at a time, in the generated C.
+
+Why: written out in scalar SX (hicgen/symbolic/elementary.py), the 7 joint angles' sincos were ~490 of
+hic_tau's ~3900 SX instructions, one long dependency chain per angle. They depend on the inputs only, so
+they can be computed before the rest, as one vector computation: `elementary.lower(f, hoist=True)` gives
+the law with them as two extra inputs (the "core"), and each public function's body becomes
+
+    gather the flushed joint inputs into lanes (padded with 0) -> hicgen_sincos on 4 lanes at a time
+    -> the core, inlined, with the lanes' sin and cos as its two extra inputs
+
+The operations are those of `sincos(flush_tiny(x))` in elementary.py, in the same order and without
+contraction (-ffp-contract=off, no fast-math), so every lane gives the bits the scalar graph gives: the C
+equals the law's .casadi file bit for bit (tests/test_vtrig.py), the CPU clones equal each other, and
+`-DHICGEN_SCALAR_TRIG` (one lane, plain C99) equals both.
+
+The vectors are GNU C vector extensions (gcc, clang): in the generic x86-64 body they are pairs of SSE2
+operations, in the x86-64-v3 body AVX2 ones. Any other compiler gets the scalar lane.
+
+`wrap` edits casadi's generated source: the public function's body is replaced by the gather and a call
+of the core's body (always inlined), and the core's own exported API is removed (it is not part of the
+library's interface).
+"""
+
+from __future__ import annotations
+
+import re
+
+from hicgen.symbolic import elementary as el
+
+LANES = 4
+
+
+def _c(v: float) -> str:
+    """A C double literal that reads back as exactly v (repr is the shortest round-trip form)."""
+    text = repr(float(v))
+    return text if ("e" in text or "." in text) else text + "."
+
+
+_PRELUDE = r"""/* hicgen: the sin and cos of the joint inputs, four lanes at a time (hicgen/codegen/vtrig.py). The same
+   operations, in the same order, as sincos(flush_tiny(x)) of hicgen/symbolic/elementary.py, so each lane's
+   result is bit for bit the law graph's; -DHICGEN_SCALAR_TRIG: one lane, plain C. */
+#if defined(__GNUC__) && !defined(HICGEN_SCALAR_TRIG)
+#define HICGEN_TRIG_LANES 4
+typedef double hicgen_vd __attribute__((vector_size(32)));
+typedef long long hicgen_vm __attribute__((vector_size(32)));
+#define HICGEN_ABS(x) ((hicgen_vd)((hicgen_vm)(x) & 0x7fffffffffffffffLL))
+#define HICGEN_AND(m, x) ((hicgen_vd)((m) & (hicgen_vm)(x)))
+#define HICGEN_NOT(m) (~(m))
+#define HICGEN_INLINE static inline __attribute__((always_inline))
+#define HICGEN_COPY __builtin_memcpy
+#else
+#define HICGEN_TRIG_LANES 1
+typedef casadi_real hicgen_vd;
+typedef int hicgen_vm;
+#define HICGEN_ABS(x) fabs(x)
+#define HICGEN_AND(m, x) ((m) ? (x) : 0.)
+#define HICGEN_NOT(m) (!(m))
+#define HICGEN_COPY(d, s, n) (*(d) = *(s))
+#if defined(__GNUC__)
+#define HICGEN_INLINE static inline __attribute__((always_inline))
+#else
+#define HICGEN_INLINE static
+#endif
+#endif
+
+/* lane by lane, x[0..HICGEN_TRIG_LANES) -> s, c: the sine and cosine of flush_tiny(x) */
+HICGEN_INLINE void hicgen_sincos(const casadi_real* x_in, casadi_real* s_out, casadi_real* c_out) {
+  hicgen_vd x, k, r, z, ps, pc, s, c, hz, w, j, aj, c0, c1, so, co;
+  hicgen_vm m;
+  HICGEN_COPY(&x, x_in, sizeof x);
+  m = HICGEN_ABS(x) < @TINY@;  /* flush_tiny: |x| < TINY is 0 */
+  x = x - HICGEN_AND(m, x);
+  m = HICGEN_NOT(HICGEN_ABS(x) < @X_MAX@);  /* |x| >= X_MAX is taken as 0; NaN, inf stay NaN */
+  x = x - HICGEN_AND(m, x);
+  k = (x * @INV_PIO2@ + @SHIFT@) + @NSHIFT@;  /* round(x 2/pi) */
+  r = ((x - k * @P1@) - k * @P2@) - k * @P2T@;
+  z = r * r;
+  ps = @S1@ + z * (@S2@ + z * (@S3@ + z * (@S4@ + z * @S5@)));
+  s = r + (z * r) * (@S0@ + z * ps);
+  pc = @C0@ + z * (@C1@ + z * (@C2@ + z * (@C3@ + z * (@C4@ + z * @C5@))));
+  hz = 0.5 * z;
+  w = 1. - hz;
+  c = w + (((1. - w) - hz) + z * (z * pc));
+  j = k - 4. * ((0.25 * k + @SHIFT@) + @NSHIFT@);  /* k mod 4 in {-2, ..., 2} */
+  aj = HICGEN_ABS(j);
+  c0 = 1. - aj;
+  c1 = j * (2. - aj);
+  so = c0 * s + c1 * c;
+  co = c0 * c - c1 * s;
+  HICGEN_COPY(s_out, &so, sizeof so);
+  HICGEN_COPY(c_out, &co, sizeof co);
+}
+"""
+
+
+def prelude() -> str:
+    """The C of hicgen_sincos, its constants those of hicgen/symbolic/elementary.py."""
+    consts = dict(TINY=el.TINY, X_MAX=el.X_MAX, INV_PIO2=el._INV_PIO2, SHIFT=el.ROUND_SHIFT, NSHIFT=-el.ROUND_SHIFT,
+                  P1=el._P1, P2=el._P2, P2T=el._P2T, **{f"S{i}": v for i, v in enumerate(el._S)},
+                  **{f"C{i}": v for i, v in enumerate(el._C)})
+    text = _PRELUDE
+    for key, v in consts.items():
+        text = text.replace(f"@{key}@", _c(v))
+    if "@" in text:
+        raise AssertionError("vtrig: a constant of the prelude is not filled in")
+    return text
+
+
+_EXPORT = re.compile(r"^CASADI_SYMBOL_EXPORT int (\w+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                     r"casadi_int\* iw, casadi_real\* w, int mem\)\{\n(?:.*\n)?  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}$",
+                     re.M)
+_BODY_HEAD = "static int {body}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {{"
+
+
+def bodies(source: str) -> dict[str, str]:
+    """{public function name: the casadi_fN body it calls} of a casadi-generated source."""
+    found = {m.group(1): m.group(2) for m in _EXPORT.finditer(source)}
+    if not found:
+        raise ValueError("vtrig: no casadi entry point (CASADI_SYMBOL_EXPORT int name(arg, res, iw, w, mem)) in the source")
+    return found
+
+
+def _function_span(source: str, head: str) -> tuple[int, int]:
+    i = source.index(head)
+    j = source.index("\n}\n", i) + 3
+    return i, j
+
+
+def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: list[tuple[int, int]],
+            input_names: list[str]) -> str:
+    """The public function's new body: gather the hoisted inputs into lanes, hicgen_sincos, then the core."""
+    m = len(hoisted)
+    lanes = -(-m // LANES) * LANES
+    gathered = [f"  x[{j}] = arg[{i}] ? arg[{i}][{k}] : 0;  /* {input_names[i]}[{k}] */" for j, (i, k) in enumerate(hoisted)]
+    gathered += [f"  x[{j}] = 0;  /* padding lane */" for j in range(m, lanes)]
+    args = [f"  a[{i}] = arg[{i}];" for i in range(n_in)] + [f"  a[{n_in}] = s;", f"  a[{n_in + 1}] = c;"]
+    args += [f"  a[{i}] = 0;" for i in range(n_in + 2, core_sz_arg)]
+    return "\n".join([
+        _BODY_HEAD.format(body=body),
+        f"  casadi_real x[{lanes}], s[{lanes}], c[{lanes}];",
+        f"  const casadi_real* a[{core_sz_arg}];",
+        "  int i;",
+        *gathered,
+        f"  for (i = 0; i < {lanes}; i += HICGEN_TRIG_LANES) hicgen_sincos(x + i, s + i, c + i);",
+        *args,
+        f"  return {core_body}(a, res, iw, w, mem);",
+        "}",
+        "",
+    ])
+
+
+def _drop_api(source: str, header: str, name: str) -> tuple[str, str]:
+    """Remove the exported API of function `name` (its entry point and metadata functions) from the source
+    and the header, and casadi's comment line naming it."""
+    start = re.compile(rf"^CASADI_SYMBOL_EXPORT [^\n]*\b{name}(_\w+)?\(")
+    out, skipping = [], False
+    for line in source.split("\n"):
+        if skipping:
+            skipping = line != "}"
+            continue
+        if start.match(line):
+            skipping = not line.rstrip().endswith("}")
+            continue
+        if line.startswith(f"/* {name}:("):
+            continue
+        out.append(line)
+    src = re.sub(r"\n{3,}", "\n\n", "\n".join(out))
+    hdr = "\n".join(line for line in header.split("\n") if not re.search(rf"\b{name}(_\w+)?\b", line))
+    return src, hdr
+
+
+def _drop_unused_sparsities(source: str) -> str:
+    """Remove casadi's sparsity arrays (casadi_sN) that only the removed core APIs used."""
+    for name in re.findall(r"^static const casadi_int (casadi_s\d+)\[", source, re.M):
+        if len(re.findall(rf"\b{name}\b", source)) == 2:  # its #define and its definition
+            source = re.sub(rf"^(#define {name} .*|static const casadi_int {name}\[.*)\n", "", source, flags=re.M)
+    return source
+
+
+def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
+    """source, header with each public function of `cores` computed as gather + hicgen_sincos + its core.
+
+    cores: {public name: dict(core=name of the core function in the same source, hoisted=[(input, entry)],
+    n_in=the public function's inputs, core_sz_arg=the core's sz_arg, input_names=[...])}."""
+    if not cores:
+        return source, header
+    found = bodies(source)
+    for name, spec in cores.items():
+        if name not in found or spec["core"] not in found:
+            raise ValueError(f"vtrig: {name} or its core {spec['core']} is not in the generated source")
+        body, core_body = found[name], found[spec["core"]]
+        i, j = _function_span(source, _BODY_HEAD.format(body=body))
+        source = source[:i] + wrapper(body, core_body, spec["n_in"], spec["core_sz_arg"], spec["hoisted"],
+                                      spec["input_names"]) + source[j:]
+        head = _BODY_HEAD.format(body=core_body)
+        if head not in source:
+            raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
+        source = source.replace(head, "HICGEN_INLINE " + head[len("static "):])
+        source, header = _drop_api(source, header, spec["core"])
+    source = _drop_unused_sparsities(source)
+    # the prelude before the first casadi function body (the helpers and constants precede it)
+    first = re.search(r"^(?:HICGEN_INLINE |static )int casadi_f\d+\(", source, re.M).start()
+    comment = source.rfind("\n/* ", 0, first)
+    at = comment + 1 if comment != -1 and source.count("\n", comment + 1, first) == 1 else first
+    declarations = "".join(f"HICGEN_INLINE {_BODY_HEAD.format(body=found[spec['core']])[len('static '):-2]};\n"
+                           for spec in cores.values())
+    source = source[:at] + prelude() + "\n" + declarations + "\n" + source[at:]
+    return source, header

@@ -1,0 +1,138 @@
+"""The joint inputs' sin and cos computed first, four lanes at a time (hicgen/codegen/vtrig.py): the C equals
+the law's .casadi graph bit for bit on every function of every shipped robot, also at the edges of sincos
+(NaN, inf, the 1e6 clamp, ties of the reduction, tiny and denormal inputs), and so does its one-lane build;
+the hoisting pass moves exactly the flushed inputs' sin and cos; the cores stay out of the library's API."""
+
+import re
+import subprocess
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from hicgen.codegen import vtrig
+from hicgen.controller import Controller, load_controller
+from hicgen.symbolic import elementary as el
+
+SCALAR = ("-O2", "-DHICGEN_SCALAR_TRIG")
+
+
+def _edge_angles(rng, n):
+    """Joint angles where sincos has its edges: the clamp, NaN/inf, the reduction's ties and hard cases."""
+    inv = el._INV_PIO2
+    ties = np.array([(m + 0.5) / inv for m in range(-40, 40)])       # x 2/pi near a half-integer
+    ties = np.concatenate([ties, np.nextafter(ties, np.inf), np.nextafter(ties, -np.inf)])
+    special = np.array([np.nan, np.inf, -np.inf, el.X_MAX, -el.X_MAX, np.nextafter(el.X_MAX, 0), 2e6, 1e300, -0.0,
+                        0.0, 1e-310, -5e-324, 9.9e-61, 1e-59, np.pi / 4, -np.pi / 4, np.pi / 2, np.pi, 1e5, -99999.3])
+    pool = np.concatenate([ties, special, rng.uniform(-4, 4, 40), rng.uniform(-1e6, 1e6, 20)])
+    return rng.choice(pool, n)
+
+
+def _inputs(spec, rng, trial, n):
+    kw = {i["name"]: rng.normal(0.0, 1.0, i["rows"] * i["cols"]) for i in spec["inputs"]}
+    kw.update({p: np.array([v]) for p, v in (("pivot_bound", 1e-6), ("mu_fallback", 1e-3), ("cos_min", 0.05))
+               if p in kw})
+    if trial % 2:
+        kw["q"] = _edge_angles(rng, n)
+    return kw
+
+
+def _same(a, b):
+    return all(np.array_equal(np.asarray(a[o]), np.asarray(b[o]), equal_nan=True) for o in a)
+
+
+def test_the_c_law_equals_its_casadi_graph_bit_for_bit_at_the_edges_of_sincos(shipped):
+    robot, ctrl = shipped
+    graph = load_controller(ctrl.gen_dir, backend="casadi")
+    rng = np.random.default_rng(11)
+    compared = 0
+    for name, spec in ctrl.manifest["functions"].items():
+        for trial in range(40):
+            kw = _inputs(spec, rng, trial, robot.n)
+            a, b = ctrl.law.call(name, **kw), graph.law.call(name, **kw)
+            assert _same(a, b), (name, trial, kw["q"], {o: (a[o], b[o]) for o in a if not _same({o: a[o]}, {o: b[o]})})
+            compared += 1
+    assert compared == 40 * len(ctrl.manifest["functions"])
+
+
+def test_the_one_lane_build_equals_the_vector_build_bit_for_bit(shipped):
+    robot, ctrl = shipped
+    scalar = Controller(ctrl.gen_dir, opt=SCALAR)
+    rng = np.random.default_rng(12)
+    for name, spec in ctrl.manifest["functions"].items():
+        for trial in range(30):
+            kw = _inputs(spec, rng, trial, robot.n)
+            assert _same(ctrl.law.call(name, **kw), scalar.law.call(name, **kw)), (name, trial)
+
+
+def test_every_function_computes_the_joint_sincos_first_and_the_cores_stay_private(shipped):
+    robot, ctrl = shipped
+    prefix = ctrl.manifest["prefix"]
+    law = (ctrl.gen_dir / f"{prefix}_law.c").read_text()
+    header = (ctrl.gen_dir / f"{prefix}_law.h").read_text()
+    lanes = -(-robot.n // vtrig.LANES) * vtrig.LANES
+    for name, spec in ctrl.manifest["functions"].items():
+        body = vtrig.bodies(law)[spec["c_name"]]
+        text = law[law.index(f"static int {body}("):]
+        text = text[:text.index("\n}\n")]
+        assert f"hicgen_sincos(x + i, s + i, c + i)" in text and f"casadi_real x[{lanes}]" in text, name
+        gathered = [int(k) for k in re.findall(r"x\[\d+\] = arg\[0\] \? arg\[0\]\[(\d+)\] : 0;  /\* q\[\1\] \*/", text)]
+        assert gathered == sorted(set(gathered)) and gathered, (name, gathered)  # joint angles, in order
+        if name in ("hic_tau", "forward_kinematics"):  # the end effector's pose depends on every joint
+            assert gathered == list(range(robot.n)), (name, gathered)
+    assert "_vtrig_core" not in header and "vtrig_core" not in law
+    exported = subprocess.run(["nm", "-D", "--defined-only", ctrl.provenance["library"]], capture_output=True,
+                              text=True, check=True).stdout
+    assert "vtrig" not in exported and "hicgen_sincos" not in exported
+
+
+def test_hoisting_moves_exactly_the_sin_and_cos_of_flushed_input_entries():
+    q, v = ca.SX.sym("q", 3), ca.SX.sym("v", 2)
+    qf = el.flush_tiny(q)
+    outs = [ca.sin(qf[2]) * ca.cos(qf[0]) + ca.sin(q[1]) + v[0] * ca.cos(qf[2]),  # q[1] unflushed: stays scalar
+            ca.atan2(q[0], v[1]) + ca.cos(2 * qf[0])]                               # 2 q[0]: stays scalar
+    f = ca.Function("f", [v, q], outs, ["v", "q"], ["a", "b"])
+    full = el.lower(f)
+    core, hoisted = el.lower(f, hoist=True)
+    assert hoisted == [(1, 0), (1, 2)]
+    assert core.name_in() == ["v", "q", "vtrig_sin", "vtrig_cos"] and core.name_out() == f.name_out()
+    rng = np.random.default_rng(13)
+    sincos = ca.Function("sc", [x := ca.SX.sym("x")], list(el.sincos(el.flush_tiny(x))))
+    for _ in range(200):
+        vv, qq = rng.normal(size=2), np.concatenate([rng.uniform(-5, 5, 2), _edge_angles(rng, 1)])
+        s, c = zip(*[[float(t) for t in sincos(qq[k])] for _, k in hoisted])
+        a, b = full(vv, qq), core(vv, qq, np.array(s), np.array(c))
+        assert all(np.array_equal(np.array(x), np.array(y), equal_nan=True) for x, y in zip(a, b))
+    # a function without trigonometry of its inputs hoists nothing (and is generated as before)
+    g = ca.Function("g", [v], [ca.sin(v[0] * v[1])])
+    assert el.lower(g, hoist=True)[1] == []
+
+
+def test_the_prelude_constants_are_elementarys_own():
+    """The C literals read back as the exact doubles of elementary.py (a typo would break the bit identity)."""
+    text = vtrig.prelude()
+    for v in (el._INV_PIO2, el._P1, el._P2, el._P2T, el.ROUND_SHIFT, el.TINY, el.X_MAX, *el._S, *el._C):
+        assert vtrig._c(v) in text and float(vtrig._c(v)) == v
+
+
+def test_wrap_refuses_a_source_without_the_named_functions():
+    with pytest.raises(ValueError, match="no casadi entry point"):
+        vtrig.wrap("int main(void) { return 0; }\n", "", {"f": dict(core="f_vtrig_core")})
+
+
+def test_the_bit_identity_check_sees_a_reassociated_reduction(robot, primitives_dir, tmp_path, monkeypatch):
+    """The comparison above can fail: with the prelude's reduction reassociated, x - (k P1 + k P2) - k P2T, a
+    change of an ulp here and there, the generated C no longer equals the graph."""
+    from hicgen.artifacts import primitives_key
+    from hicgen.codegen.generate import generate
+
+    bad = vtrig._PRELUDE.replace("r = ((x - k * @P1@) - k * @P2@) - k * @P2T@;", "r = (x - (k * @P1@ + k * @P2@)) - k * @P2T@;")
+    assert bad != vtrig._PRELUDE
+    monkeypatch.setattr(vtrig, "_PRELUDE", bad)
+    generate(robot, primitives_dir, tmp_path / "gen", primitives_key(robot))
+    ctrl = Controller(tmp_path / "gen", check_sources=False)
+    graph = load_controller(tmp_path / "gen", backend="casadi", check_sources=False)
+    rng = np.random.default_rng(14)
+    differ = sum(not _same(ctrl.law.call("forward_kinematics", **kw), graph.law.call("forward_kinematics", **kw))
+                 for kw in (dict(q=rng.uniform(-1e4, 1e4, robot.n)) for _ in range(200)))
+    assert differ > 0
