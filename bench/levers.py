@@ -7,7 +7,7 @@ The law is rebuilt from hicgen.symbolic with each lever switched off by putting 
 y * (1/d) that casadi turns into y / d, joints eliminated base first); then the chain primitives (one shared forward pass), the floor wrap, selects for max/min,
 reciprocal products, the tip-first elimination with the exact zero of J_S's tip column, one LDL^T with
 its short pivots raised, J_S B^-1 gamma_0 without a solve for the posture task, sin, cos and atan2 written
-out in SX instead of libm calls. Each variant's
+out in SX instead of libm calls, and the joint inputs' sin and cos computed first, vectorized. Each variant's
 hic_tau is generated with casadi, post-processed like the law (hicgen.codegen.cfix) and compiled -O2.
 """
 
@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+from hicgen.codegen import vtrig
 from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
 from hicgen.exporter import chain
 from hicgen.symbolic import derivation, euler, hic_law, linalg, null_space
@@ -89,8 +90,10 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "tip-first LDL^T of B + exact zero J_S tip column",
           "one LDL^T of Lambda_S^-1 with short pivots raised (was: exact LDL^T, then that of Lambda_S^-1 + mu I)",
           "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)",
-          "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)"]
-INLINE_TRIG = len(LEVERS)  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
+          "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)",
+          "the joint inputs' sin and cos first, 4 lanes at a time (hicgen/codegen/vtrig.py; were scalar SX)"]
+INLINE_TRIG = len(LEVERS) - 1  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
+VTRIG = len(LEVERS)  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
 
 
 @contextlib.contextmanager
@@ -145,18 +148,24 @@ def _ops(f: ca.Function) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)
 
 
-def variants(robot, primitives_dir: Path, tmp: Path) -> list[tuple[str, ca.Function]]:
-    """(label, hic_tau) for 0..len(LEVERS) levers on, named lever<k>_hic_tau."""
-    out = []
+def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca.Function]], dict]:
+    """(label, hic_tau) for 0..len(LEVERS) levers on, named lever<k>_hic_tau, and the vtrig.wrap cores of
+    the last (its graph is the one before; its C computes the joint sincos first, like the generated law)."""
+    out, cores = [], {}
     generic = _chain_dir(robot, Path(primitives_dir), tmp, generic_J=True)
     for k in range(len(LEVERS) + 1):
-        with _levers(k):
+        with _levers(min(k, VTRIG - 1)):
             d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_", inline_trig=k >= INLINE_TRIG)
             d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
-            out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", d.hic_tau()))
+            f = d.hic_tau()
+            out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", f))
+            if k == VTRIG:
+                core, hoisted = d.core("hic_tau")
+                cores[f.name()] = dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(),
+                                       input_names=f.name_in(), function=core)
     with _without_fallback():
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
-    return out
+    return out, cores
 
 
 WITHOUT_FALLBACK = "(for comparison) today's law without the damping: no pivot raised, whatever its value"
@@ -179,13 +188,16 @@ def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn:
     build.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
-        vs = variants(robot, primitives_dir, tmp)
-        cg = ca.CodeGenerator("levers.c", {"casadi_int": "long long int"})
+        vs, cores = variants(robot, primitives_dir, tmp)
+        cg = ca.CodeGenerator("levers.c", {"casadi_int": "long long int", "with_header": True})
         for _, f in vs:
             cg.add(f)
+        for spec in cores.values():
+            cg.add(spec.pop("function"))
         cg.generate(str(build) + "/")
         src = build / "levers.c"
-        src.write_text(internalize_helpers(mark_unused_parameters(src.read_text())))
+        wrapped, _ = vtrig.wrap(src.read_text(), (build / "levers.h").read_text(), cores)
+        src.write_text(internalize_helpers(mark_unused_parameters(wrapped)))
         so = build / "liblevers.so"
         subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", "-o", str(so), str(src), "-lm"], check=True)
         inputs = tmp / "states.f64"
