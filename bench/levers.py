@@ -25,7 +25,7 @@ import numpy as np
 
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.codegen import vtrig
-from hicgen.codegen.cfix import internalize_helpers, mark_unused_parameters
+from hicgen.codegen.cfix import guard_arithmetic, internalize_helpers, mark_unused_parameters
 from hicgen.exporter import chain
 from hicgen.symbolic import derivation, euler, hic_law, linalg, null_space
 from hicgen.symbolic.derivation import Derivation
@@ -161,8 +161,7 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca
             out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", f))
             if k == VTRIG:
                 core, hoisted = d.core("hic_tau")
-                cores[f.name()] = dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(),
-                                       input_names=f.name_in(), function=core)
+                cores[f.name()] = dict(vtrig.core_spec(f, core, hoisted), function=core)
     with _without_fallback():
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out, cores
@@ -197,7 +196,7 @@ def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn:
         cg.generate(str(build) + "/")
         src = build / "levers.c"
         wrapped, _ = vtrig.wrap(src.read_text(), (build / "levers.h").read_text(), cores)
-        src.write_text(internalize_helpers(mark_unused_parameters(wrapped)))
+        src.write_text(guard_arithmetic(internalize_helpers(mark_unused_parameters(wrapped))))
         so = build / "liblevers.so"
         subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", "-o", str(so), str(src), "-lm"], check=True)
         inputs = tmp / "states.f64"

@@ -70,14 +70,14 @@ def test_every_function_computes_the_joint_sincos_first_and_the_cores_stay_priva
     prefix = ctrl.manifest["prefix"]
     law = (ctrl.gen_dir / f"{prefix}_law.c").read_text()
     header = (ctrl.gen_dir / f"{prefix}_law.h").read_text()
-    lanes = -(-robot.n // vtrig.LANES) * vtrig.LANES
     for name, spec in ctrl.manifest["functions"].items():
         body = vtrig.bodies(law)[spec["c_name"]]
         text = law[law.index(f"static int {body}("):]
         text = text[:text.index("\n}\n")]
-        assert f"hicgen_sincos(x + i, s + i, c + i)" in text and f"casadi_real x[{lanes}]" in text, name
         gathered = [int(k) for k in re.findall(r"x\[\d+\] = arg\[0\] \? arg\[0\]\[(\d+)\] : 0;  /\* q\[\1\] \*/", text)]
         assert gathered == sorted(set(gathered)) and gathered, (name, gathered)  # joint angles, in order
+        lanes = -(-len(gathered) // vtrig.LANES) * vtrig.LANES
+        assert "hicgen_sincos(x + i, s + i, c + i)" in text and f"casadi_real x[{lanes}]" in text, name
         if name in ("hic_tau", "forward_kinematics"):  # the end effector's pose depends on every joint
             assert gathered == list(range(robot.n)), (name, gathered)
     assert "_vtrig_core" not in header and "vtrig_core" not in law
@@ -136,3 +136,88 @@ def test_the_bit_identity_check_sees_a_reassociated_reduction(robot, primitives_
     differ = sum(not _same(ctrl.law.call("forward_kinematics", **kw), graph.law.call("forward_kinematics", **kw))
                  for kw in (dict(q=rng.uniform(-1e4, 1e4, robot.n)) for _ in range(200)))
     assert differ > 0
+
+
+LANE_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+int main(int argc, char** argv) {
+  long n = argc > 3 ? atol(argv[3]) : 0, i;
+  double *x = malloc(sizeof(double) * n), *out = malloc(sizeof(double) * 2 * n);
+  FILE* f = fopen(argv[1], "rb");
+  if (!f || fread(x, sizeof(double), (size_t)n, f) != (size_t)n) return 2;
+  fclose(f);
+  for (i = 0; i < n; i += HICGEN_TRIG_LANES) hicgen_sincos(x + i, out + i, out + n + i);
+  f = fopen(argv[2], "wb");
+  if (!f || fwrite(out, sizeof(double), (size_t)(2 * n), f) != (size_t)(2 * n)) return 3;
+  fclose(f);
+  return 0;
+}
+"""
+
+
+def _lane_values():
+    """Every edge of sincos(flush_tiny(x)), and their neighbours: TINY, the denormals, +-0, the 1e6 clamp, the
+    ties of both roundings (x 2/pi and k/4 near half-integers), multiples of pi/2, NaN, +-inf."""
+    inv = el._INV_PIO2
+    edges = [el.TINY, 1e-310, 5e-324, 0.0, el.X_MAX, 1.0, np.pi / 4, np.pi / 2, 3.0, 1e5]
+    edges += [(m + 0.5) / inv for m in range(-200, 200)] + [m / inv for m in range(-200, 200)]
+    edges += [(4 * m + 2) / inv for m in range(-50, 50)]  # k = 4m + 2: j = +-2 by the tie of round(k/4)
+    x = np.array(edges)
+    x = np.concatenate([x, -x])
+    near = np.concatenate([x] + [np.nextafter(x, t) for t in (np.inf, -np.inf)])
+    near = np.concatenate([near, np.nextafter(np.nextafter(near, np.inf), np.inf)])
+    rng = np.random.default_rng(15)
+    more = np.concatenate([rng.uniform(-4, 4, 4000), rng.uniform(-1.1e6, 1.1e6, 4000), [np.nan, np.inf, -np.inf, 2e6]])
+    x = np.concatenate([near, more])
+    return np.concatenate([x, np.zeros(-len(x) % vtrig.LANES)])
+
+
+def _has_v3() -> bool:
+    try:
+        flags = open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+    return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2"))
+
+
+@pytest.mark.parametrize("flags", [(), ("-march=x86-64-v3",), ("-DHICGEN_SCALAR_TRIG",)],
+                         ids=["vector-generic", "vector-v3", "one-lane"])
+def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags):
+    """hicgen_sincos alone, lane by lane, against casadi's evaluation of sincos(flush_tiny(x)) on every edge
+    (the whole-law comparisons above could hide a wrong flush of a tiny angle in sums of O(1) terms)."""
+    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+
+    if "-march=x86-64-v3" in flags and not _has_v3():
+        flags = ()  # the CPU cannot run the v3 build: the generic vector build is checked twice
+    src = tmp_path / "lanes.c"
+    src.write_text("#include <math.h>\n#include <string.h>\n#define casadi_real double\n" + vtrig.prelude() + LANE_MAIN)
+    exe = tmp_path / "lanes"
+    subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", *flags, str(src), "-o", str(exe), "-lm"], check=True)
+    x = _lane_values()
+    x.tofile(tmp_path / "x.f64")
+    subprocess.run([str(exe), str(tmp_path / "x.f64"), str(tmp_path / "y.f64"), str(len(x))], check=True)
+    got = np.fromfile(tmp_path / "y.f64")
+    s, c = got[:len(x)], got[len(x):]
+    sym = ca.SX.sym("x")
+    sc = ca.Function("sc", [sym], list(el.sincos(el.flush_tiny(sym)))).map(len(x))
+    s_ref, c_ref = (np.array(v).ravel() for v in sc(x))
+    bad = ~((s == s_ref) | (np.isnan(s) & np.isnan(s_ref))) | ~((c == c_ref) | (np.isnan(c) & np.isnan(c_ref)))
+    assert not bad.any(), (x[bad][:5], s[bad][:5], s_ref[bad][:5], c[bad][:5], c_ref[bad][:5])
+    assert np.isnan(s[np.isnan(x)]).all() and np.array_equal(s[np.abs(x) < el.TINY], np.zeros((np.abs(x) < el.TINY).sum()))
+    assert len(x) > 10000
+
+
+@pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-fassociative-math"])
+def test_the_law_refuses_to_compile_with_reassociating_math(shipped, flag):
+    """-ffast-math would fold the 1.5 * 2^52 shift of the reduction away (sin 0, cos 1 for every joint): the
+    law's source stops the build with a message (hicgen/codegen/cfix.py GUARD)."""
+    from hicgen.codegen.build import BASE_FLAGS
+
+    robot, ctrl = shipped
+    law = ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c"
+    extra = ["-fno-signed-zeros", "-fno-trapping-math"] if flag == "-fassociative-math" else []
+    r = subprocess.run(["gcc", "-std=c99", *BASE_FLAGS, flag, *extra, "-fsyntax-only", str(law)], capture_output=True, text=True)
+    assert r.returncode != 0 and "must not be compiled with -ffast-math" in r.stderr, r.stderr[-500:]
+    ok = subprocess.run(["gcc", "-std=c99", *BASE_FLAGS, "-fsyntax-only", str(law)], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr[-500:]

@@ -19,6 +19,19 @@ extern "C" {
 #endif
 
 #include <math.h>
+/* hicgen: the law's exact roundings (the 1.5 * 2^52 shift of sin and cos, hicgen/symbolic/elementary.py)
+   and its bit identity with the .casadi graph need IEEE double arithmetic as written: refuse the flags
+   that fold or widen it */
+#include <float.h>
+#if defined(__FAST_MATH__) || defined(__ASSOCIATIVE_MATH__)
+#error "hicgen: the law must not be compiled with -ffast-math or -fassociative-math (its exact roundings would be folded away)"
+#endif
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0
+#error "hicgen: the law needs double expressions evaluated in double (FLT_EVAL_METHOD 0: SSE2, not x87)"
+#endif
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 #ifndef casadi_real
 #define casadi_real double

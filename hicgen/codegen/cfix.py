@@ -7,6 +7,9 @@
   xmm registers (the live values around it are spilled and reloaded). Made `static`, gcc inlines
   them; the math is unchanged (same C expressions, same libm calls), and the public entry points
   (CASADI_SYMBOL_EXPORT) stay exported.
+- `guard_arithmetic`: refuses -ffast-math, -fassociative-math and x87 evaluation (#error), no contraction
+  under clang: the law's exact roundings and its bit identity with the .casadi graph need the arithmetic as
+  written.
 - `clone_for_cpus`: each casadi function body is compiled twice, for generic x86-64 and for
   x86-64-v3 (AVX2, FMA, BMI2: Haswell 2013 and later), and the loader picks the clone the CPU runs
   (gcc's target_clones, an ifunc). The v3 clone's VEX three-operand forms drop the register copies
@@ -48,6 +51,31 @@ def internalize_helpers(source: str) -> str:
             line = "static " + line
         out.append(line)
     return "\n".join(out) + "\n"
+
+
+GUARD = """/* hicgen: the law's exact roundings (the 1.5 * 2^52 shift of sin and cos, hicgen/symbolic/elementary.py)
+   and its bit identity with the .casadi graph need IEEE double arithmetic as written: refuse the flags
+   that fold or widen it */
+#include <float.h>
+#if defined(__FAST_MATH__) || defined(__ASSOCIATIVE_MATH__)
+#error "hicgen: the law must not be compiled with -ffast-math or -fassociative-math (its exact roundings would be folded away)"
+#endif
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0
+#error "hicgen: the law needs double expressions evaluated in double (FLT_EVAL_METHOD 0: SSE2, not x87)"
+#endif
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+"""
+
+
+def guard_arithmetic(source: str) -> str:
+    """The GUARD block after casadi's `#include <math.h>`: before any arithmetic of the file."""
+    at = source.find("#include <math.h>\n")
+    if at == -1:
+        raise ValueError("cfix.guard_arithmetic: no #include <math.h> in the source")
+    at += len("#include <math.h>\n")
+    return source[:at] + GUARD + source[at:]
 
 
 CLONES_MACRO = """/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from hicgen import __version__, runtime_spec
 from hicgen.codegen import install, vtrig
-from hicgen.codegen.cfix import clone_for_cpus, internalize_helpers, mark_unused_parameters
+from hicgen.codegen.cfix import clone_for_cpus, guard_arithmetic, internalize_helpers, mark_unused_parameters
 from hicgen.robot import Robot
 from hicgen.scene import write_scene
 from hicgen.symbolic import derivation
@@ -118,12 +118,6 @@ def _check_io(f: ca.Function, inputs: list[str], outputs: list[str]) -> None:
         raise RuntimeError(f"{f.name()}: inputs/outputs {got} differ from the runtime's {(inputs, outputs)}")
 
 
-def _check_core(f: ca.Function, core: ca.Function) -> None:
-    """The core runs in the public function's work arrays (the runtime sizes them from the public function)."""
-    if core.sz_res() > f.sz_res() or core.sz_iw() > f.sz_iw() or core.sz_w() > f.sz_w():
-        raise RuntimeError(f"{core.name()}: needs more work memory than {f.name()} (codegen/generate.py)")
-
-
 def controller_size(n: int, n_params: int, sz: dict) -> int:
     """An upper bound of sizeof(state_t) (every member at most 8 bytes), rounded up to 64 bytes."""
     n_diag = sum(f.length(n) for f in runtime_spec.DIAGNOSTICS)
@@ -172,13 +166,11 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
         for k, f in named.items():  # the bodies that the public functions call, after their vectorized sincos
             core, hoisted = deriv.core(k)
             if hoisted:
-                _check_core(f, core)
+                cores[f.name()] = vtrig.core_spec(f, core, hoisted)
                 cg.add(core)
-                cores[f.name()] = dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(),
-                                       input_names=f.name_in())
         cg.generate(str(tmp) + os.sep)
         law_c, law_h = vtrig.wrap((tmp / f"{law}.c").read_text(), (tmp / f"{law}.h").read_text(), cores)
-        law_c = internalize_helpers(mark_unused_parameters(law_c))
+        law_c = guard_arithmetic(internalize_helpers(mark_unused_parameters(law_c)))
         (tmp / f"{law}.c").write_text(clone_for_cpus(law_c))
         (tmp / f"{law}.h").write_text(law_h)
         (tmp / "law").mkdir()

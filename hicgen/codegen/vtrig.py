@@ -93,6 +93,18 @@ HICGEN_INLINE void hicgen_sincos(const casadi_real* x_in, casadi_real* s_out, ca
 """
 
 
+def check_core(f, core) -> None:
+    """The core runs in the public function's work arrays (the runtime sizes them from the public function)."""
+    if core.sz_res() > f.sz_res() or core.sz_iw() > f.sz_iw() or core.sz_w() > f.sz_w():
+        raise RuntimeError(f"vtrig: {core.name()} needs more work memory than {f.name()}")
+
+
+def core_spec(f, core, hoisted) -> dict:
+    """The `cores` entry of `wrap` for public function f and its core (elementary.lower(..., hoist=True))."""
+    check_core(f, core)
+    return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(), input_names=f.name_in())
+
+
 def prelude() -> str:
     """The C of hicgen_sincos, its constants those of hicgen/symbolic/elementary.py."""
     consts = dict(TINY=el.TINY, X_MAX=el.X_MAX, INV_PIO2=el._INV_PIO2, SHIFT=el.ROUND_SHIFT, NSHIFT=-el.ROUND_SHIFT,
@@ -130,6 +142,8 @@ def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: lis
             input_names: list[str]) -> str:
     """The public function's new body: gather the hoisted inputs into lanes, hicgen_sincos, then the core."""
     m = len(hoisted)
+    if m == 0:
+        raise ValueError(f"vtrig: {body} hoists no input (a function without joint sincos is not wrapped)")
     lanes = -(-m // LANES) * LANES
     gathered = [f"  x[{j}] = arg[{i}] ? arg[{i}][{k}] : 0;  /* {input_names[i]}[{k}] */" for j, (i, k) in enumerate(hoisted)]
     gathered += [f"  x[{j}] = 0;  /* padding lane */" for j in range(m, lanes)]

@@ -69,6 +69,8 @@ class Derivation:
     def core(self, name: str):
         """(core, hoisted) of a function built before: elementary.lower(..., hoist=True), the law with the
         sin and cos of its joint inputs as extra inputs (what the generated C computes, hicgen/codegen/vtrig.py)."""
+        if not self.inline_trig:
+            raise ValueError("Derivation.core: the core is the written-out law's (inline_trig=True); this derivation keeps libm's trig")
         return elementary.lower(self.raw[name], self.cse, hoist=True)
 
     def _h(self, q, qd, arm: bool = False):
