@@ -76,6 +76,7 @@ def test_every_function_computes_the_joint_sincos_first_and_the_cores_stay_priva
         text = text[:text.index("\n}\n")]
         gathered = [int(k) for k in re.findall(r"x\[\d+\] = arg\[0\] \? arg\[0\]\[(\d+)\] : 0;  /\* q\[\1\] \*/", text)]
         assert gathered == sorted(set(gathered)) and gathered, (name, gathered)  # joint angles, in order
+        assert spec["vector_sincos"] == [f"q[{k}]" for k in gathered], name  # the manifest says which
         lanes = -(-len(gathered) // vtrig.LANES) * vtrig.LANES
         assert "hicgen_sincos(x + i, s + i, c + i)" in text and f"casadi_real x[{lanes}]" in text, name
         if name in ("hic_tau", "forward_kinematics"):  # the end effector's pose depends on every joint

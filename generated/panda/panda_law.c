@@ -167,7 +167,6 @@ HICGEN_INLINE int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_i
 HICGEN_INLINE int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 HICGEN_INLINE int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 
-/* panda_hic_tau:(q[7],qd[7],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_q[7],null_K[7],null_D[7],pivot_bound,mu_fallback,cos_min)->(tau[7],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_null) */
 /* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
 #define HICGEN_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -175,6 +174,7 @@ HICGEN_INLINE int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_i
 #define HICGEN_CPU_CLONES
 #endif
 
+/* panda_hic_tau:(q[7],qd[7],w_S[6],x_des[6],xd_des[6],xdd_des[6],F_des[3],s[3],K[6],D[6],c[3],K_f[3],B_f[3],null_q[7],null_K[7],null_D[7],pivot_bound,mu_fallback,cos_min)->(tau[7],x[6],xd[6],a_cmd[6],ws_F[3],pivot_min,cos_theta,cos_theta_null) */
 HICGEN_CPU_CLONES static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real x[8], s[8], c[8];

@@ -95,4 +95,7 @@ def clone_for_cpus(source: str) -> str:
         raise ValueError("cfix.clone_for_cpus: no casadi function body (static int casadi_fN) in the source")
     marked = _BODY.sub(r"HICGEN_CPU_CLONES static int \1(", source)
     i = first.start()
+    above = marked.rfind("\n", 0, i - 1) + 1  # casadi's `/* name:(inputs)->(outputs) */` line stays on its body
+    if marked.startswith("/* ", above) and marked[above:i].rstrip().endswith("*/"):
+        i = above
     return marked[:i] + CLONES_MACRO + "\n" + marked[i:]

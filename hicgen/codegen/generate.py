@@ -211,6 +211,7 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
             null_task=null_task, controller_size=size, inputs=inputs,
             functions={k: dict(c_name=f.name(), inputs=_io(f, "in"), outputs=_io(f, "out"),
                                n_instructions=f.n_instructions(), n_instructions_before_cse=before_cse[k],
+                               vector_sincos=[f"{f.name_in(i)}[{e}]" for i, e in cores.get(f.name(), {}).get("hoisted", [])],
                                sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
                        for k, f in named.items()},
             work=sz, params=params,
