@@ -182,19 +182,30 @@ def _has_v3() -> bool:
     return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2"))
 
 
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
 @pytest.mark.parametrize("flags", [(), ("-march=x86-64-v3",), ("-DHICGEN_SCALAR_TRIG",)],
                          ids=["vector-generic", "vector-v3", "one-lane"])
-def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags):
+def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags, cc):
     """hicgen_sincos alone, lane by lane, against casadi's evaluation of sincos(flush_tiny(x)) on every edge
-    (the whole-law comparisons above could hide a wrong flush of a tiny angle in sums of O(1) terms)."""
-    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+    (the whole-law comparisons above could hide a wrong flush of a tiny angle in sums of O(1) terms), as the
+    law's source has it (after cfix.GUARD), by gcc and by clang (GNU vectors in both; clang contracts a*b+c
+    by default, which the guard's pragma turns off: without it 646 of these lanes differ under -march=x86-64-v3)."""
+    import shutil
 
+    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+    from hicgen.codegen.cfix import GUARD
+
+    if not shutil.which(cc):
+        pytest.skip(f"{cc} not installed (.ci/run installs it)")
     if "-march=x86-64-v3" in flags and not _has_v3():
         flags = ()  # the CPU cannot run the v3 build: the generic vector build is checked twice
     src = tmp_path / "lanes.c"
-    src.write_text("#include <math.h>\n#include <string.h>\n#define casadi_real double\n" + vtrig.prelude() + LANE_MAIN)
+    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n" + vtrig.prelude()
+                   + LANE_MAIN)
     exe = tmp_path / "lanes"
-    subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", *flags, str(src), "-o", str(exe), "-lm"], check=True)
+    base = [f for f in BASE_FLAGS if f != "-ffp-contract=off"]  # the guard's job under clang
+    subprocess.run([cc, *WARNINGS, *(BASE_FLAGS if cc == "gcc" else base), "-O2", *flags, str(src), "-o", str(exe), "-lm"],
+                   check=True)
     x = _lane_values()
     x.tofile(tmp_path / "x.f64")
     subprocess.run([str(exe), str(tmp_path / "x.f64"), str(tmp_path / "y.f64"), str(len(x))], check=True)
@@ -222,3 +233,69 @@ def test_the_law_refuses_to_compile_with_reassociating_math(shipped, flag):
     assert r.returncode != 0 and "must not be compiled with -ffast-math" in r.stderr, r.stderr[-500:]
     ok = subprocess.run(["gcc", "-std=c99", *BASE_FLAGS, "-fsyntax-only", str(law)], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr[-500:]
+
+
+@pytest.mark.parametrize("n", [1, 5, 9])
+def test_wrap_on_any_number_of_joints_equals_the_graph(tmp_path, n):
+    """A chain-like function of n joint angles (1, one vector with padding, more than two vectors), a second
+    input that is not hoisted and a NULL input pointer: generated, wrapped, compiled and called through
+    casadi's C API, bit for bit the lowered graph."""
+    import ctypes as ct
+
+    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+    from hicgen.codegen.cfix import guard_arithmetic, internalize_helpers, mark_unused_parameters
+
+    q, v = ca.SX.sym("q", n), ca.SX.sym("v", 2)
+    qf = el.flush_tiny(q)
+    acc, outs = ca.SX(1.0), []
+    for k in range(n):  # a product of rotations' entries, like a chain's forward kinematics
+        acc = acc * ca.cos(qf[k]) - v[0] * ca.sin(qf[k])
+        outs.append(acc + ca.sin(v[1]))
+    raw = ca.Function("g", [q, v], [ca.vertcat(*outs), ca.atan2(acc, v[0])], ["q", "v"], ["y", "a"])
+    full = el.lower(raw)
+    core, hoisted = el.lower(raw, hoist=True)
+    assert hoisted == [(0, k) for k in range(n)]
+    cg = ca.CodeGenerator("g_law.c", {"with_header": True, "casadi_int": "long long int"})
+    cg.add(full)
+    cg.add(core)
+    cg.generate(str(tmp_path) + "/")
+    src, hdr = vtrig.wrap((tmp_path / "g_law.c").read_text(), (tmp_path / "g_law.h").read_text(),
+                          {"g": vtrig.core_spec(full, core, hoisted)})
+    (tmp_path / "g_law.c").write_text(clone_src := guard_arithmetic(internalize_helpers(mark_unused_parameters(src))))
+    assert "g_vtrig_core" not in clone_src and "g_vtrig_core" not in hdr
+    so = tmp_path / "libg.so"
+    subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", str(tmp_path / "g_law.c"), "-o", str(so), "-lm"], check=True)
+    lib = ct.CDLL(str(so))
+    rng = np.random.default_rng(16)
+    for trial in range(60):
+        qq, vv = _edge_angles(rng, n), rng.normal(size=2)
+        y, a = np.zeros(n), np.zeros(1)
+        P = ct.POINTER(ct.c_double)
+        args = (P * 2)(qq.ctypes.data_as(P), None if trial % 5 == 0 else vv.ctypes.data_as(P))
+        res = (P * 2)(y.ctypes.data_as(P), a.ctypes.data_as(P))
+        assert lib.g(args, res, None, None, 0) == 0
+        want = full(qq, np.zeros(2) if trial % 5 == 0 else vv)
+        for got, exp in zip((y, a), want):
+            assert np.array_equal(got, np.array(exp).ravel(), equal_nan=True), (n, trial)
+
+
+def test_the_law_built_by_clang_equals_the_gcc_build_bit_for_bit(shipped, tmp_path):
+    """A user's clang build of the generated sources (one generic body: clang has no target_clones here; the
+    vectors and the guard's no-contraction pragma as in gcc's) gives gcc's bits on every function, at the
+    edges of sincos too."""
+    import ctypes as ct
+    import shutil
+
+    from hicgen.codegen.build import build_library
+    from hicgen.controller import CLaw
+
+    if not shutil.which("clang"):
+        pytest.skip("clang not installed (.ci/run installs it)")
+    robot, ctrl = shipped
+    so = build_library(ctrl.gen_dir, f"hicgen_{ctrl.manifest['prefix']}", cc="clang", build=tmp_path, log=lambda m: None)
+    law = CLaw(ctrl.manifest, ct.CDLL(str(so)))
+    rng = np.random.default_rng(17)
+    for name, spec in ctrl.manifest["functions"].items():
+        for trial in range(30):
+            kw = _inputs(spec, rng, trial, robot.n)
+            assert _same(ctrl.law.call(name, **kw), law.call(name, **kw)), (name, trial)
