@@ -91,7 +91,7 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "one LDL^T of Lambda_S^-1 with short pivots raised (was: exact LDL^T, then that of Lambda_S^-1 + mu I)",
           "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)",
           "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)",
-          "the joint inputs' sin and cos first, 4 lanes at a time (hicgen/codegen/vtrig.py; were scalar SX)"]
+          "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time (hicgen/codegen/vtrig.py, emit.py; were scalar SX)"]
 INLINE_TRIG = len(LEVERS) - 1  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
 VTRIG = len(LEVERS)  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
 
@@ -161,7 +161,7 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca
             out.append(("4ba75ee's forms (today's inputs, the two-factorization damping)" if k == 0 else f"+ {LEVERS[k - 1]}", f))
             if k == VTRIG:
                 core, hoisted = d.core("hic_tau")
-                cores[f.name()] = dict(vtrig.core_spec(f, core, hoisted), function=core)
+                cores[f.name()] = vtrig.core_spec(f, core, hoisted)
     with _without_fallback():
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out, cores
@@ -192,7 +192,7 @@ def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn:
         for _, f in vs:
             cg.add(f)
         for spec in cores.values():
-            cg.add(spec.pop("function"))
+            cg.add(spec["function"])
         cg.generate(str(build) + "/")
         src = build / "levers.c"
         wrapped, _ = vtrig.wrap(src.read_text(), (build / "levers.h").read_text(), cores)

@@ -200,7 +200,7 @@ def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags, cc):
     if "-march=x86-64-v3" in flags and not _has_v3():
         flags = ()  # the CPU cannot run the v3 build: the generic vector build is checked twice
     src = tmp_path / "lanes.c"
-    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n" + vtrig.prelude()
+    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n" + vtrig.prelude(atan2=False)
                    + LANE_MAIN)
     exe = tmp_path / "lanes"
     base = [f for f in BASE_FLAGS if f != "-ffp-contract=off"]  # the guard's job under clang
@@ -299,3 +299,83 @@ def test_the_law_built_by_clang_equals_the_gcc_build_bit_for_bit(shipped, tmp_pa
         for trial in range(30):
             kw = _inputs(spec, rng, trial, robot.n)
             assert _same(ctrl.law.call(name, **kw), law.call(name, **kw)), (name, trial)
+
+
+ATAN2_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+int main(int argc, char** argv) {
+  long n = argc > 3 ? atol(argv[3]) : 0, i;
+  double *yx = malloc(sizeof(double) * 2 * n), *out = malloc(sizeof(double) * n);
+  FILE* f = fopen(argv[1], "rb");
+  if (!f || fread(yx, sizeof(double), (size_t)(2 * n), f) != (size_t)(2 * n)) return 2;
+  fclose(f);
+  for (i = 0; i < n; i += HICGEN_TRIG_LANES) hicgen_atan2(yx + i, yx + n + i, out + i);
+  f = fopen(argv[2], "wb");
+  if (!f || fwrite(out, sizeof(double), (size_t)n, f) != (size_t)n) return 3;
+  fclose(f);
+  return 0;
+}
+"""
+
+
+def _atan2_values():
+    """(y, x) on atan2's edges: signed zeros, tiny and denormal, |y| = |x|, the 7/16 reduction boundary and its
+    neighbours, every octant, huge, infinite and NaN arguments, magnitudes from 1e-300 to 1e300."""
+    rng = np.random.default_rng(18)
+    base = [0.0, 1e-310, 5e-324, 1e-300, 1.0, 0.4375, 7.0, 1e300, np.inf, np.nan]
+    pairs = [(a, b) for a in base for b in base]
+    pairs += [(0.4375 * x, x) for x in (1.0, 3.0, 1e-200, 1e200)] + [(x, x) for x in (2.0, 1e-5, 1e5)]
+    y, x = (np.array(v) for v in zip(*pairs))
+    y = np.concatenate([y, np.nextafter(y, np.inf), np.nextafter(y, -np.inf)])
+    x = np.concatenate([x, x, x])
+    sy, sx = rng.choice([-1.0, 1.0], (2, len(y)))
+    y, x = np.concatenate([y, y * sy, -y]), np.concatenate([x, x * sx, -x])
+    mag = 10.0 ** rng.uniform(-300, 300, (2, 6000))
+    y = np.concatenate([y, mag[0] * rng.choice([-1.0, 1.0], 6000), rng.normal(size=4000)])
+    x = np.concatenate([x, mag[1] * rng.choice([-1.0, 1.0], 6000), rng.normal(size=4000)])
+    pad = -len(y) % vtrig.LANES
+    return np.concatenate([y, np.zeros(pad)]), np.concatenate([x, np.ones(pad)])
+
+
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("flags", [(), ("-march=x86-64-v3",), ("-DHICGEN_SCALAR_TRIG",)],
+                         ids=["vector-generic", "vector-v3", "one-lane"])
+def test_each_atan2_lane_equals_the_graphs_atan2_bit_for_bit(tmp_path, flags, cc):
+    """hicgen_atan2 (hicgen/codegen/emit.py batches the law's atan2 into it) lane by lane against casadi's
+    evaluation of elementary.atan2 on every edge, signs of zero compared too."""
+    import shutil
+
+    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+    from hicgen.codegen.cfix import GUARD
+
+    if not shutil.which(cc):
+        pytest.skip(f"{cc} not installed (.ci/run installs it)")
+    if "-march=x86-64-v3" in flags and not _has_v3():
+        flags = ()
+    src = tmp_path / "atan2.c"
+    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n"
+                   + vtrig.prelude(sincos=False) + ATAN2_MAIN)
+    exe = tmp_path / "atan2"
+    base = [f for f in BASE_FLAGS if f != "-ffp-contract=off"]
+    subprocess.run([cc, *WARNINGS, *(BASE_FLAGS if cc == "gcc" else base), "-O2", *flags, str(src), "-o", str(exe), "-lm"],
+                   check=True)
+    y, x = _atan2_values()
+    np.concatenate([y, x]).tofile(tmp_path / "yx.f64")
+    subprocess.run([str(exe), str(tmp_path / "yx.f64"), str(tmp_path / "t.f64"), str(len(y))], check=True)
+    got = np.fromfile(tmp_path / "t.f64")
+    ys, xs = ca.SX.sym("y"), ca.SX.sym("x")
+    want = np.array(ca.Function("a", [ys, xs], [el.atan2(ys, xs)]).map(len(y))(y, x)).ravel()
+    same = (got.view(np.int64) == want.view(np.int64)) | (np.isnan(got) & np.isnan(want))  # bits: -0 is not +0
+    assert same.all(), (y[~same][:5], x[~same][:5], got[~same][:5], want[~same][:5])
+    assert len(y) > 10000
+
+
+def test_the_atan2_of_hic_tau_and_the_forward_kinematics_are_computed_together(shipped):
+    """emit.py: each function with atan2 computes them in one hicgen_atan2 batch, after the instructions their
+    arguments need, and the law source calls no scalar atan2 (the whole-law bit identity above covers the
+    values)."""
+    robot, ctrl = shipped
+    law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
+    assert law.count("hicgen_atan2(ty + i, tx + i, tt + i)") == 2  # hic_tau's Euler angles (+ elbow), the FK's
+    assert "atan2(a" not in law and "=atan2(" not in law

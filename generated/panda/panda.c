@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "441d26c2b25bc3bad1324ebaa6210bc3"; }
+const char *panda_build_id(void) { return "3ee17467a42e02a9e87cce335d21873d"; }

@@ -48,6 +48,7 @@ typedef long long hicgen_vm __attribute__((vector_size(32)));
 #define HICGEN_NOT(m) (~(m))
 #define HICGEN_INLINE static inline __attribute__((always_inline))
 #define HICGEN_COPY __builtin_memcpy
+#define HICGEN_ONE {1., 1., 1., 1.}
 #else
 #define HICGEN_TRIG_LANES 1
 typedef casadi_real hicgen_vd;
@@ -56,6 +57,7 @@ typedef int hicgen_vm;
 #define HICGEN_AND(m, x) ((m) ? (x) : 0.)
 #define HICGEN_NOT(m) (!(m))
 #define HICGEN_COPY(d, s, n) (*(d) = *(s))
+#define HICGEN_ONE 1.
 #if defined(__GNUC__)
 #define HICGEN_INLINE static inline __attribute__((always_inline))
 #else
@@ -63,7 +65,7 @@ typedef int hicgen_vm;
 #endif
 #endif
 
-/* lane by lane, x[0..HICGEN_TRIG_LANES) -> s, c: the sine and cosine of flush_tiny(x) */
+@SINCOS@/* lane by lane, x[0..HICGEN_TRIG_LANES) -> s, c: the sine and cosine of flush_tiny(x) */
 HICGEN_INLINE void hicgen_sincos(const casadi_real* x_in, casadi_real* s_out, casadi_real* c_out) {
   hicgen_vd x, k, r, z, ps, pc, s, c, hz, w, j, aj, c0, c1, so, co;
   hicgen_vm m;
@@ -90,6 +92,33 @@ HICGEN_INLINE void hicgen_sincos(const casadi_real* x_in, casadi_real* s_out, ca
   HICGEN_COPY(s_out, &so, sizeof so);
   HICGEN_COPY(c_out, &co, sizeof co);
 }
+
+@ATAN2@/* lane by lane, y, x[0..HICGEN_TRIG_LANES) -> t: the angle of (x, y), as the atan2 of elementary.py (its octant
+   by the same exact blends m a + (1 - m) b, the comparisons as 0 or 1) */
+HICGEN_INLINE void hicgen_atan2(const casadi_real* y_in, const casadi_real* x_in, casadi_real* t_out) {
+  const hicgen_vd hicgen_one = HICGEN_ONE;
+  hicgen_vd y, x, ax, ay, swap, u, v, a, red, t, z, w, s1, s2, r, neg;
+  HICGEN_COPY(&y, y_in, sizeof y);
+  HICGEN_COPY(&x, x_in, sizeof x);
+  ax = HICGEN_ABS(x);
+  ay = HICGEN_ABS(y);
+  swap = HICGEN_AND(ax < ay, hicgen_one);
+  u = swap * ax + (1. - swap) * ay;
+  v = swap * ay + (1. - swap) * ax;
+  a = u / (v + HICGEN_AND(v == 0., hicgen_one));
+  red = HICGEN_AND(0.4375 < a, hicgen_one);
+  t = red * ((a - 1.) / (a + 1.)) + (1. - red) * a;
+  z = t * t;
+  w = z * z;
+  s1 = z * @AT_EVEN@;
+  s2 = w * @AT_ODD@;
+  r = red * @PIO4_HI@ - ((t * (s1 + s2) - red * @PIO4_LO@) - t);
+  r = swap * (@PIO2_HI@ - (r - @PIO2_LO@)) + (1. - swap) * r;
+  neg = HICGEN_AND(x < 0., hicgen_one);
+  r = neg * (@PI_HI@ - (r - @PI_LO@)) + (1. - neg) * r;
+  r = (1. - 2. * HICGEN_AND(y < 0., hicgen_one)) * r;
+  HICGEN_COPY(t_out, &r, sizeof r);
+}
 """
 
 
@@ -102,17 +131,32 @@ def check_core(f, core) -> None:
 def core_spec(f, core, hoisted) -> dict:
     """The `cores` entry of `wrap` for public function f and its core (elementary.lower(..., hoist=True))."""
     check_core(f, core)
-    return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(), input_names=f.name_in())
+    return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(), input_names=f.name_in(),
+                function=core)
 
 
-def prelude() -> str:
-    """The C of hicgen_sincos, its constants those of hicgen/symbolic/elementary.py."""
+def _horner(var: str, coeffs) -> str:
+    """elementary._horner(var, coeffs) as a C expression (the same grouping)."""
+    acc = _c(coeffs[-1])
+    for c in reversed(coeffs[:-1]):
+        acc = f"({_c(c)} + {var} * {acc})"
+    return acc
+
+
+def prelude(sincos: bool = True, atan2: bool = True) -> str:
+    """The C of hicgen_sincos and hicgen_atan2 (those asked for: an unused static function is an error under
+    -Werror), their constants those of hicgen/symbolic/elementary.py."""
     consts = dict(TINY=el.TINY, X_MAX=el.X_MAX, INV_PIO2=el._INV_PIO2, SHIFT=el.ROUND_SHIFT, NSHIFT=-el.ROUND_SHIFT,
                   P1=el._P1, P2=el._P2, P2T=el._P2T, **{f"S{i}": v for i, v in enumerate(el._S)},
                   **{f"C{i}": v for i, v in enumerate(el._C)})
-    text = _PRELUDE
+    consts.update(PIO4_HI=el._PIO4_HI, PIO4_LO=el._PIO4_LO, PIO2_HI=el._PIO2_HI, PIO2_LO=el._PIO2_LO, PI_HI=el._PI_HI,
+                  PI_LO=el._PI_LO)
+    text = _PRELUDE.replace("@AT_EVEN@", _horner("w", el._AT[0::2])).replace("@AT_ODD@", _horner("w", el._AT[1::2]))
     for key, v in consts.items():
         text = text.replace(f"@{key}@", _c(v))
+    sincos_at, atan2_at = text.index("@SINCOS@"), text.index("@ATAN2@")
+    text = (text[:sincos_at] + (text[sincos_at + len("@SINCOS@"):atan2_at] if sincos else "")
+            + (text[atan2_at + len("@ATAN2@"):] if atan2 else ""))
     if "@" in text:
         raise AssertionError("vtrig: a constant of the prelude is not filled in")
     return text
@@ -196,6 +240,8 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
 
     cores: {public name: dict(core=name of the core function in the same source, hoisted=[(input, entry)],
     n_in=the public function's inputs, core_sz_arg=the core's sz_arg, input_names=[...])}."""
+    from hicgen.codegen import emit  # emit imports this module
+
     if not cores:
         return source, header
     found = bodies(source)
@@ -210,6 +256,11 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
         if head not in source:
             raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
         source = source.replace(head, "HICGEN_INLINE " + head[len("static "):])
+        if spec.get("function") is not None and emit.has_atan2(spec["function"]):
+            i = source.index("HICGEN_INLINE " + head[len("static "):])
+            i = source.index("\n", i) + 1  # the body after its head line
+            j = source.index("\n}\n", i)
+            source = source[:i] + "\n".join(emit.body(spec["function"])) + source[j:]
         source, header = _drop_api(source, header, spec["core"])
     source = _drop_unused_sparsities(source)
     # the prelude before the first casadi function body (the helpers and constants precede it)
@@ -218,5 +269,6 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
     at = comment + 1 if comment != -1 and source.count("\n", comment + 1, first) == 1 else first
     declarations = "".join(f"HICGEN_INLINE {_BODY_HEAD.format(body=found[spec['core']])[len('static '):-2]};\n"
                            for spec in cores.values())
-    source = source[:at] + prelude() + "\n" + declarations + "\n" + source[at:]
+    kernels = prelude(sincos="hicgen_sincos(" in source, atan2="hicgen_atan2(" in source)
+    source = source[:at] + kernels + "\n" + declarations + "\n" + source[at:]
     return source, header

@@ -67,11 +67,12 @@ class Derivation:
         return elementary.lower(self.raw[name], self.cse) if self.inline_trig else self.raw[name]
 
     def core(self, name: str):
-        """(core, hoisted) of a function built before: elementary.lower(..., hoist=True), the law with the
-        sin and cos of its joint inputs as extra inputs (what the generated C computes, hicgen/codegen/vtrig.py)."""
+        """(core, hoisted) of a function built before: elementary.lower(..., hoist=True, keep_atan2=True), the
+        law with the sin and cos of its joint inputs as extra inputs and its atan2 kept as such (what the
+        generated C computes: hicgen/codegen/vtrig.py, emit.py)."""
         if not self.inline_trig:
             raise ValueError("Derivation.core: the core is the written-out law's (inline_trig=True); this derivation keeps libm's trig")
-        return elementary.lower(self.raw[name], self.cse, hoist=True)
+        return elementary.lower(self.raw[name], self.cse, hoist=True, keep_atan2=True)
 
     def _h(self, q, qd, arm: bool = False):
         """C(q, qd) qd [+ G(q)]; C of the arm up to S for the HIC law (the payload is sensed), G whole."""

@@ -142,7 +142,7 @@ def _input_of_flushed(arg, nz_in) -> tuple[int, int] | None:
     return None
 
 
-def lower(f: ca.Function, cse: bool = True, hoist: bool = False):
+def lower(f: ca.Function, cse: bool = True, hoist: bool = False, keep_atan2: bool = False):
     """f with every sin, cos and atan2 of its SX algorithm replaced by the functions above (sin and cos
     of one argument share the reduction); every other operation is rebuilt as it was.
 
@@ -150,7 +150,10 @@ def lower(f: ca.Function, cse: bool = True, hoist: bool = False):
     an entry of an input (the joint angles), are two extra inputs of core instead, `vtrig_sin` and
     `vtrig_cos` (one entry per hoisted x), and hoisted lists those x as (input index, entry index), sorted, in
     that order. core(inputs..., sin, cos) with sin, cos = sincos(flush_tiny(x)) is f, operation for operation:
-    the generated C computes them first, vectorized (hicgen/codegen/vtrig.py)."""
+    the generated C computes them first, vectorized (hicgen/codegen/vtrig.py).
+
+    keep_atan2=True: atan2 stays casadi's OP_ATAN2 in the result, for hicgen/codegen/emit.py, which writes
+    each one as a lane of hicgen_atan2 (the same operations as atan2 here)."""
     ins = f.sx_in()
     nz_in = [[ins[i].nz[k] for k in range(ins[i].nnz())] for i in range(len(ins))]
     outs = [[ca.SX(0)] * f.sparsity_out(i).nnz() for i in range(f.n_out())]
@@ -178,7 +181,7 @@ def lower(f: ca.Function, cse: bool = True, hoist: bool = False):
                     trig[key] = (arg, sincos(arg))  # keep arg alive: the hash is its node's address
             w[i_out[0]] = trig[key][1][0 if op == ca.OP_SIN else 1]
         elif op == ca.OP_ATAN2:
-            w[i_out[0]] = atan2(w[i_in[0]], w[i_in[1]])
+            w[i_out[0]] = (ca.atan2 if keep_atan2 else atan2)(w[i_in[0]], w[i_in[1]])
         elif op == ca.OP_PARAMETER:
             raise ValueError(f"{f.name()}: free parameters are not supported")
         elif len(i_in) == 1:

@@ -1,0 +1,101 @@
+"""A core's C body emitted from its SX instructions, with its atan2 computed together, four lanes at a time.
+
+casadi's code generator writes each atan2 right before its first use, so the four atan2 of hic_tau (the
+Euler angles of the tool and the elbow's angle) sit in four places, each a long chain of ~55 scalar
+operations. Here the body is written from the core's SX algorithm (elementary.lower(..., hoist=True,
+keep_atan2=True)), one `const` value per instruction, in three parts:
+
+1. the instructions the atan2 arguments depend on, in casadi's order;
+2. the atan2, gathered into lanes: hicgen_atan2 (hicgen/codegen/vtrig.py), the operations of
+   elementary.atan2 in the same order, so each lane gives the scalar graph's bits;
+3. every other instruction, in casadi's order.
+
+The C is the same graph as the public function's `.casadi` file, operation for operation (the scalar
+operations are written as casadi writes them), so the bit identity of tests/test_vtrig.py holds. An atan2
+whose arguments depend on another atan2 is refused (the batch needs them independent).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from hicgen.codegen.vtrig import LANES, _c
+
+_BIN = {ca.OP_ADD: "({a}+{b})", ca.OP_SUB: "({a}-{b})", ca.OP_MUL: "({a}*{b})", ca.OP_DIV: "({a}/{b})",
+        ca.OP_LT: "({a}<{b})", ca.OP_LE: "({a}<={b})", ca.OP_EQ: "({a}=={b})", ca.OP_NE: "({a}!={b})",
+        ca.OP_OR: "({a}||{b})", ca.OP_AND: "({a}&&{b})", ca.OP_IF_ELSE_ZERO: "({a}?{b}:0)"}
+_UN = {ca.OP_NEG: "(-{a})", ca.OP_SQ: "casadi_sq({a})", ca.OP_TWICE: "(2.*{a})", ca.OP_FABS: "casadi_fabs({a})",
+       ca.OP_SQRT: "sqrt({a})", ca.OP_FLOOR: "floor({a})", ca.OP_NOT: "(!{a})", ca.OP_ASSIGN: "{a}"}
+
+
+def _literal(v: float) -> str:
+    text = _c(v)
+    if text in ("inf.", "-inf.", "nan."):
+        raise ValueError(f"emit: a non-finite constant ({v}) has no C literal here")
+    return f"({text})" if text.startswith("-") else text
+
+
+def has_atan2(f: ca.Function) -> bool:
+    return any(f.instruction_id(k) == ca.OP_ATAN2 for k in range(f.n_instructions()))
+
+
+def body(f: ca.Function) -> list[str]:
+    """The statements of f's body (after casadi's `(void)` line), ending with `return 0;`."""
+    n = f.n_instructions()
+    ins = [(f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)) for k in range(n)]
+    cur: dict[int, int] = {}  # work slot -> the instruction whose value it holds
+    deps: list[list[int]] = []
+    after_atan2 = [False] * n
+    atan2 = []
+    for k, (op, i_in, i_out) in enumerate(ins):
+        d = [] if op in (ca.OP_INPUT, ca.OP_CONST) else [cur[w] for w in i_in]
+        deps.append(d)
+        after_atan2[k] = any(after_atan2[j] or ins[j][0] == ca.OP_ATAN2 for j in d)
+        if op == ca.OP_ATAN2:
+            if after_atan2[k]:
+                raise ValueError(f"emit: {f.name()}: an atan2 depends on another (they are computed together)")
+            atan2.append(k)
+        elif op not in (_BIN.keys() | _UN.keys() | {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}):
+            raise ValueError(f"emit: {f.name()}: operation {op} has no C form here")
+        if op != ca.OP_OUTPUT:
+            cur[i_out[0]] = k
+    needed, stack = set(), [j for k in atan2 for j in deps[k]]
+    while stack:  # the instructions the atan2 arguments depend on
+        j = stack.pop()
+        if j not in needed:
+            needed.add(j)
+            stack += deps[j]
+
+    value: dict[int, str] = {}
+
+    def statement(k: int) -> list[str]:
+        op, i_in, i_out = ins[k]
+        d = deps[k]
+        if op == ca.OP_CONST:
+            value[k] = _literal(f.instruction_constant(k))
+            return []
+        if op == ca.OP_OUTPUT:
+            return [f"  if (res[{i_out[0]}]!=0) res[{i_out[0]}][{i_out[1]}]={value[d[0]]};"]
+        if op == ca.OP_INPUT:
+            expr = f"arg[{i_in[0]}]? arg[{i_in[0]}][{i_in[1]}] : 0"
+        elif op in _BIN:
+            expr = _BIN[op].format(a=value[d[0]], b=value[d[1]])
+        else:
+            expr = _UN[op].format(a=value[d[0]])
+        value[k] = f"v{k}"
+        return [f"  const casadi_real v{k}={expr};"]
+
+    first = [k for k in range(n) if k in needed]
+    out = [line for k in first for line in statement(k)]
+    if atan2:
+        lanes = -(-len(atan2) // LANES) * LANES
+        out.append(f"  casadi_real ty[{lanes}], tx[{lanes}], tt[{lanes}];")
+        out.append("  int i;")
+        for j, k in enumerate(atan2):
+            out.append(f"  ty[{j}]={value[deps[k][0]]}; tx[{j}]={value[deps[k][1]]};")
+            value[k] = f"tt[{j}]"
+        out += [f"  ty[{j}]=0.; tx[{j}]=1.;  /* padding lane */" for j in range(len(atan2), lanes)]
+        out.append(f"  for (i = 0; i < {lanes}; i += HICGEN_TRIG_LANES) hicgen_atan2(ty + i, tx + i, tt + i);")
+    done = set(first) | set(atan2)
+    out += [line for k in range(n) if k not in done for line in statement(k)]
+    return out + ["  return 0;"]
