@@ -251,9 +251,21 @@ def test_wrap_on_any_number_of_joints_equals_the_graph(tmp_path, n):
     for k in range(n):  # a product of rotations' entries, like a chain's forward kinematics
         acc = acc * ca.cos(qf[k]) - v[0] * ca.sin(qf[k])
         outs.append(acc + ca.sin(v[1]))
-    raw = ca.Function("g", [q, v], [ca.vertcat(*outs), ca.atan2(acc, v[0])], ["q", "v"], ["y", "a"])
+    # n atan2 (emit.py's batch over 1, 2 or 3 passes of 4 lanes), one of them an output itself, one with a
+    # constant argument (stays written out), and every scalar operation emit.py writes, on inputs with ties
+    ats = [ca.atan2(outs[k], v[0] - outs[k - 1] if k else v[1]) for k in range(n)]
+    ops = ca.vertcat(outs[0] < v[0], outs[0] <= v[0], outs[0] == v[0], ca.logic_or(outs[0] > 0, v[1] < 0),
+                     ca.logic_and(outs[0] > 0, v[1] < 0), ca.logic_not(v[0] > 0), ca.if_else(v[0] > v[1], outs[0], 0.0),
+                     -outs[0], outs[0] ** 2, 2 * v[0], ca.fabs(v[1]), ca.sqrt(ca.fabs(v[1])), ca.floor(v[0]),
+                     outs[0] / v[1])
+    const_y = ca.vertcat(ca.atan2(0 * v[0], 1 / v[0]), ca.atan2(0 * v[0], 1 / v[1]))  # atan2(0, +-inf) at v = (0, -0)
+    raw = ca.Function("g", [q, v], [ca.vertcat(*outs, *ats[1:]) + ca.sum1(ops), ats[0], const_y], ["q", "v"],
+                      ["y", "a", "z"])
     full = el.lower(raw)
-    core, hoisted = el.lower(raw, hoist=True)
+    core, hoisted = el.lower(raw, hoist=True, keep_atan2=True)
+    from hicgen.codegen import emit
+
+    assert emit.has_atan2(core) == (n > 0)
     assert hoisted == [(0, k) for k in range(n)]
     cg = ca.CodeGenerator("g_law.c", {"with_header": True, "casadi_int": "long long int"})
     cg.add(full)
@@ -263,19 +275,24 @@ def test_wrap_on_any_number_of_joints_equals_the_graph(tmp_path, n):
                           {"g": vtrig.core_spec(full, core, hoisted)})
     (tmp_path / "g_law.c").write_text(clone_src := guard_arithmetic(internalize_helpers(mark_unused_parameters(src))))
     assert "g_vtrig_core" not in clone_src and "g_vtrig_core" not in hdr
+    assert clone_src.count("hicgen_atan2(ty + i, tx + i, tt + i)") == 1
     so = tmp_path / "libg.so"
     subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", str(tmp_path / "g_law.c"), "-o", str(so), "-lm"], check=True)
     lib = ct.CDLL(str(so))
     rng = np.random.default_rng(16)
     for trial in range(60):
         qq, vv = _edge_angles(rng, n), rng.normal(size=2)
-        y, a = np.zeros(n), np.zeros(1)
+        if trial % 3 == 1:
+            vv = np.array([1.0, 1.0])  # ties of the comparisons; v[1] = v[0]
+        elif trial % 3 == 2:
+            vv = np.array([0.0, -0.0])
+        y, a, z = np.zeros(n + n - 1), np.zeros(1), np.zeros(2)
         P = ct.POINTER(ct.c_double)
         args = (P * 2)(qq.ctypes.data_as(P), None if trial % 5 == 0 else vv.ctypes.data_as(P))
-        res = (P * 2)(y.ctypes.data_as(P), a.ctypes.data_as(P))
+        res = (P * 3)(y.ctypes.data_as(P), a.ctypes.data_as(P), z.ctypes.data_as(P))
         assert lib.g(args, res, None, None, 0) == 0
         want = full(qq, np.zeros(2) if trial % 5 == 0 else vv)
-        for got, exp in zip((y, a), want):
+        for got, exp in zip((y, a, z), want):
             assert np.array_equal(got, np.array(exp).ravel(), equal_nan=True), (n, trial)
 
 

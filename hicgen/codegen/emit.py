@@ -1,7 +1,7 @@
 """A core's C body emitted from its SX instructions, with its atan2 computed together, four lanes at a time.
 
-casadi's code generator writes each atan2 right before its first use, so the four atan2 of hic_tau (the
-Euler angles of the tool and the elbow's angle) sit in four places, each a long chain of ~55 scalar
+casadi's code generator writes each atan2 right before its first use, so the atan2 of hic_tau (the three
+Euler angles of the tool, and on the LWR4+ the elbow's angle) sit in as many places, each a long chain of ~55 scalar
 operations. Here the body is written from the core's SX algorithm (elementary.lower(..., hoist=True,
 keep_atan2=True)), one `const` value per instruction, in three parts:
 
@@ -25,7 +25,8 @@ _BIN = {ca.OP_ADD: "({a}+{b})", ca.OP_SUB: "({a}-{b})", ca.OP_MUL: "({a}*{b})", 
         ca.OP_LT: "({a}<{b})", ca.OP_LE: "({a}<={b})", ca.OP_EQ: "({a}=={b})", ca.OP_NE: "({a}!={b})",
         ca.OP_OR: "({a}||{b})", ca.OP_AND: "({a}&&{b})", ca.OP_IF_ELSE_ZERO: "({a}?{b}:0)"}
 _UN = {ca.OP_NEG: "(-{a})", ca.OP_SQ: "casadi_sq({a})", ca.OP_TWICE: "(2.*{a})", ca.OP_FABS: "casadi_fabs({a})",
-       ca.OP_SQRT: "sqrt({a})", ca.OP_FLOOR: "floor({a})", ca.OP_NOT: "(!{a})", ca.OP_ASSIGN: "{a}"}
+       ca.OP_SQRT: "sqrt({a})", ca.OP_FLOOR: "floor({a})", ca.OP_NOT: "(!{a})", ca.OP_ASSIGN: "{a}",
+       ca.OP_INV: "(1./{a})"}
 
 
 def _literal(v: float) -> str:
@@ -40,7 +41,7 @@ def has_atan2(f: ca.Function) -> bool:
 
 
 def body(f: ca.Function) -> list[str]:
-    """The statements of f's body (after casadi's `(void)` line), ending with `return 0;`."""
+    """The statements of f's body (after its head line), ending with `return 0;`."""
     n = f.n_instructions()
     ins = [(f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)) for k in range(n)]
     cur: dict[int, int] = {}  # work slot -> the instruction whose value it holds

@@ -153,7 +153,8 @@ def lower(f: ca.Function, cse: bool = True, hoist: bool = False, keep_atan2: boo
     the generated C computes them first, vectorized (hicgen/codegen/vtrig.py).
 
     keep_atan2=True: atan2 stays casadi's OP_ATAN2 in the result, for hicgen/codegen/emit.py, which writes
-    each one as a lane of hicgen_atan2 (the same operations as atan2 here)."""
+    each one as a lane of hicgen_atan2 (the same operations as atan2 here); not where an argument is a
+    constant (written out as in the public graph, which casadi simplifies there)."""
     ins = f.sx_in()
     nz_in = [[ins[i].nz[k] for k in range(ins[i].nnz())] for i in range(len(ins))]
     outs = [[ca.SX(0)] * f.sparsity_out(i).nnz() for i in range(f.n_out())]
@@ -181,7 +182,10 @@ def lower(f: ca.Function, cse: bool = True, hoist: bool = False, keep_atan2: boo
                     trig[key] = (arg, sincos(arg))  # keep arg alive: the hash is its node's address
             w[i_out[0]] = trig[key][1][0 if op == ca.OP_SIN else 1]
         elif op == ca.OP_ATAN2:
-            w[i_out[0]] = (ca.atan2 if keep_atan2 else atan2)(w[i_in[0]], w[i_in[1]])
+            y, x = w[i_in[0]], w[i_in[1]]
+            # kept for emit.py's batch unless an argument is a constant: there casadi simplifies the written-out
+            # formula of the public graph (atan2(0, x) folds to a few operations), which the batch would not
+            w[i_out[0]] = (ca.atan2 if keep_atan2 and not (y.is_constant() or x.is_constant()) else atan2)(y, x)
         elif op == ca.OP_PARAMETER:
             raise ValueError(f"{f.name()}: free parameters are not supported")
         elif len(i_in) == 1:
