@@ -67,15 +67,42 @@ def body(f: ca.Function) -> list[str]:
             needed.add(j)
             stack += deps[j]
 
-    value: dict[int, str] = {}
+    first = [k for k in range(n) if k in needed]
+    done = set(first) | set(atan2)
+    order = first + ([-1] if atan2 else []) + [k for k in range(n) if k not in done]  # -1: the atan2 batch
+    last: dict[int, int] = {}  # value -> position of its last use in `order`
+    for pos, k in enumerate(order):
+        for j in ([j for a in atan2 for j in deps[a]] if k == -1 else deps[k]):
+            last[j] = pos
 
-    def statement(k: int) -> list[str]:
+    # each value is named after a slot that is free when it is computed, as casadi names its work slots
+    # (a slot is free once the last use of its value has passed): gcc allocates registers better from
+    # casadi's few reused variables than from one variable per value (78 more spill moves in hic_tau)
+    value: dict[int, str] = {}
+    free: list[int] = []
+    slots = 0
+
+    def release(pos: int, used: list[int]) -> None:
+        for j in set(used):
+            if last.get(j) == pos and value.get(j, "").startswith("a"):
+                free.append(int(value[j][1:]))
+
+    def take() -> str:
+        nonlocal slots
+        if free:
+            free.sort(reverse=True)
+            return f"a{free.pop()}"
+        slots += 1
+        return f"a{slots - 1}"
+
+    def statement(pos: int, k: int) -> list[str]:
         op, i_in, i_out = ins[k]
         d = deps[k]
         if op == ca.OP_CONST:
             value[k] = _literal(f.instruction_constant(k))
             return []
         if op == ca.OP_OUTPUT:
+            release(pos, d)
             return [f"  if (res[{i_out[0]}]!=0) res[{i_out[0]}][{i_out[1]}]={value[d[0]]};"]
         if op == ca.OP_INPUT:
             expr = f"arg[{i_in[0]}]? arg[{i_in[0]}][{i_in[1]}] : 0"
@@ -83,20 +110,24 @@ def body(f: ca.Function) -> list[str]:
             expr = _BIN[op].format(a=value[d[0]], b=value[d[1]])
         else:
             expr = _UN[op].format(a=value[d[0]])
-        value[k] = f"v{k}"
-        return [f"  const casadi_real v{k}={expr};"]
+        release(pos, d)
+        value[k] = take()
+        return [f"  {value[k]}={expr};"]
 
-    first = [k for k in range(n) if k in needed]
-    out = [line for k in first for line in statement(k)]
-    if atan2:
+    out = []
+    for pos, k in enumerate(order):
+        if k != -1:
+            out += statement(pos, k)
+            continue
         lanes = -(-len(atan2) // LANES) * LANES
         out.append(f"  casadi_real ty[{lanes}], tx[{lanes}], tt[{lanes}];")
-        out.append("  int i;")
-        for j, k in enumerate(atan2):
-            out.append(f"  ty[{j}]={value[deps[k][0]]}; tx[{j}]={value[deps[k][1]]};")
-            value[k] = f"tt[{j}]"
+        for j, a in enumerate(atan2):
+            out.append(f"  ty[{j}]={value[deps[a][0]]}; tx[{j}]={value[deps[a][1]]};")
+        release(pos, [j for a in atan2 for j in deps[a]])
+        for j, a in enumerate(atan2):
+            value[a] = f"tt[{j}]"
         out += [f"  ty[{j}]=0.; tx[{j}]=1.;  /* padding lane */" for j in range(len(atan2), lanes)]
         out.append(f"  for (i = 0; i < {lanes}; i += HICGEN_TRIG_LANES) hicgen_atan2(ty + i, tx + i, tt + i);")
-    done = set(first) | set(atan2)
-    out += [line for k in range(n) if k not in done for line in statement(k)]
-    return out + ["  return 0;"]
+    names = [f"a{i}" for i in range(slots)]
+    decls = [f"  casadi_real {', '.join(names[i:i + 12])};" for i in range(0, len(names), 12)]
+    return decls + (["  int i;"] if atan2 else []) + out + ["  return 0;"]
