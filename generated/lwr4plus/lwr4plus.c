@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "d69023d10ddd412ac8b90669b116b67e"; }
+const char *lwr4plus_build_id(void) { return "f615fac0ff7e7b55063adb5eca1dab5a"; }

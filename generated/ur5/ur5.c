@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "c906eb3b32d7914479bc9671608e4c8c"; }
+const char *ur5_build_id(void) { return "ce89616024ccb4fe9d3bda16df71e7da"; }

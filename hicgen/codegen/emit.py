@@ -3,7 +3,9 @@
 casadi's code generator writes each atan2 right before its first use, so the atan2 of hic_tau (the three
 Euler angles of the tool, and on the LWR4+ the elbow's angle) sit in as many places, each a long chain of ~55 scalar
 operations. Here the body is written from the core's SX algorithm (elementary.lower(..., hoist=True,
-keep_atan2=True)), one `const` value per instruction, in three parts:
+keep_atan2=True)), one statement per instruction, its value named after a slot free at that point (as
+casadi names its work slots: gcc allocates registers better from that than from one variable per value), in
+three parts:
 
 1. the instructions the atan2 arguments depend on, in casadi's order;
 2. the atan2, gathered into lanes: hicgen_atan2 (hicgen/codegen/vtrig.py), the operations of
