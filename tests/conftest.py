@@ -86,3 +86,12 @@ def shipped(request):
         robot = Robot.load(ROOT / "hicgen/robots" / name / "robot.toml")
         _SHIPPED_CACHE[name] = (robot, load_controller(ROOT / "generated" / name))
     return _SHIPPED_CACHE[name]
+
+
+def cpu_has_v3() -> bool:
+    """The CPU runs x86-64-v3 code (the law's dispatched body; the bench's and tests' -march=x86-64-v3 builds)."""
+    try:
+        flags = open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+    return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2", "movbe"))

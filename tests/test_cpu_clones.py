@@ -8,17 +8,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from conftest import cpu_has_v3
 from hicgen.controller import Controller
 
 GENERIC = ("-O2", "-DHICGEN_NO_CPU_CLONES")
-
-
-def _cpu_has_v3() -> bool:
-    try:
-        flags = open("/proc/cpuinfo").read()
-    except OSError:
-        return False
-    return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2", "movbe"))
 
 
 def _ifuncs(lib: str) -> list[str]:
@@ -51,5 +44,5 @@ def test_the_v3_clone_is_picked_and_equals_the_generic_body_bit_for_bit(shipped)
                 assert np.array_equal(np.asarray(a[o]), np.asarray(b[o]), equal_nan=True), (name, o, k)
             compared += 1
     print(f"\n{ctrl.manifest['robot']}: {compared} calls bit-identical; the CPU "
-          f"{'runs the x86-64-v3 clone' if _cpu_has_v3() else 'has no x86-64-v3: both ran the generic body'}")
+          f"{'runs the x86-64-v3 clone' if cpu_has_v3() else 'has no x86-64-v3: both ran the generic body'}")
     assert compared == 60 * len(ctrl.manifest["functions"])

@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import cpu_has_v3
 from hicgen.codegen import vtrig
 from hicgen.controller import Controller, load_controller
 from hicgen.symbolic import elementary as el
@@ -174,12 +175,24 @@ def _lane_values():
     return np.concatenate([x, np.zeros(-len(x) % vtrig.LANES)])
 
 
-def _has_v3() -> bool:
-    try:
-        flags = open("/proc/cpuinfo").read()
-    except OSError:
-        return False
-    return all(f" {f}" in flags for f in ("avx2", "fma", "bmi2"))
+def _kernel_exe(tmp_path, cc, flags, main, sincos, atan2):
+    """The prelude's kernels as the law's source has them (after cfix.GUARD) with a driver `main`, built by cc:
+    gcc with the law's flags, clang without -ffp-contract=off (the guard's pragma must do that job)."""
+    import shutil
+
+    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
+    from hicgen.codegen.cfix import GUARD
+
+    if not shutil.which(cc):
+        pytest.skip(f"{cc} not installed (.ci/run installs it)")
+    if "-march=x86-64-v3" in flags and not cpu_has_v3():
+        flags = ()  # the CPU cannot run the v3 build: the generic vector build is checked twice
+    src, exe = tmp_path / "kernel.c", tmp_path / "kernel"
+    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n"
+                   + vtrig.prelude(sincos=sincos, atan2=atan2) + main)
+    base = BASE_FLAGS if cc == "gcc" else [f for f in BASE_FLAGS if f != "-ffp-contract=off"]
+    subprocess.run([cc, *WARNINGS, *base, "-O2", *flags, str(src), "-o", str(exe), "-lm"], check=True)
+    return exe
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
@@ -190,22 +203,7 @@ def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags, cc):
     (the whole-law comparisons above could hide a wrong flush of a tiny angle in sums of O(1) terms), as the
     law's source has it (after cfix.GUARD), by gcc and by clang (GNU vectors in both; clang contracts a*b+c
     by default, which the guard's pragma turns off: without it 646 of these lanes differ under -march=x86-64-v3)."""
-    import shutil
-
-    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
-    from hicgen.codegen.cfix import GUARD
-
-    if not shutil.which(cc):
-        pytest.skip(f"{cc} not installed (.ci/run installs it)")
-    if "-march=x86-64-v3" in flags and not _has_v3():
-        flags = ()  # the CPU cannot run the v3 build: the generic vector build is checked twice
-    src = tmp_path / "lanes.c"
-    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n" + vtrig.prelude(atan2=False)
-                   + LANE_MAIN)
-    exe = tmp_path / "lanes"
-    base = [f for f in BASE_FLAGS if f != "-ffp-contract=off"]  # the guard's job under clang
-    subprocess.run([cc, *WARNINGS, *(BASE_FLAGS if cc == "gcc" else base), "-O2", *flags, str(src), "-o", str(exe), "-lm"],
-                   check=True)
+    exe = _kernel_exe(tmp_path, cc, flags, LANE_MAIN, sincos=True, atan2=False)
     x = _lane_values()
     x.tofile(tmp_path / "x.f64")
     subprocess.run([str(exe), str(tmp_path / "x.f64"), str(tmp_path / "y.f64"), str(len(x))], check=True)
@@ -220,17 +218,19 @@ def test_each_lane_equals_the_graphs_sincos_bit_for_bit(tmp_path, flags, cc):
     assert len(x) > 10000
 
 
-@pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-fassociative-math"])
+@pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-fassociative-math", "-mfpmath=387"])
 def test_the_law_refuses_to_compile_with_reassociating_math(shipped, flag):
-    """-ffast-math would fold the 1.5 * 2^52 shift of the reduction away (sin 0, cos 1 for every joint): the
-    law's source stops the build with a message (hicgen/codegen/cfix.py GUARD)."""
+    """-ffast-math would fold the 1.5 * 2^52 shift of the reduction away (sin 0, cos 1 for every joint), and x87
+    evaluation (FLT_EVAL_METHOD 2) would widen it: the law's source stops the build with a message
+    (hicgen/codegen/cfix.py GUARD)."""
     from hicgen.codegen.build import BASE_FLAGS
 
     robot, ctrl = shipped
     law = ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c"
     extra = ["-fno-signed-zeros", "-fno-trapping-math"] if flag == "-fassociative-math" else []
     r = subprocess.run(["gcc", "-std=c99", *BASE_FLAGS, flag, *extra, "-fsyntax-only", str(law)], capture_output=True, text=True)
-    assert r.returncode != 0 and "must not be compiled with -ffast-math" in r.stderr, r.stderr[-500:]
+    message = "evaluated in double" if flag == "-mfpmath=387" else "must not be compiled with -ffast-math"  # x87
+    assert r.returncode != 0 and message in r.stderr, r.stderr[-500:]
     ok = subprocess.run(["gcc", "-std=c99", *BASE_FLAGS, "-fsyntax-only", str(law)], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr[-500:]
 
@@ -361,22 +361,7 @@ def _atan2_values():
 def test_each_atan2_lane_equals_the_graphs_atan2_bit_for_bit(tmp_path, flags, cc):
     """hicgen_atan2 (hicgen/codegen/emit.py batches the law's atan2 into it) lane by lane against casadi's
     evaluation of elementary.atan2 on every edge, signs of zero compared too."""
-    import shutil
-
-    from hicgen.codegen.build import BASE_FLAGS, WARNINGS
-    from hicgen.codegen.cfix import GUARD
-
-    if not shutil.which(cc):
-        pytest.skip(f"{cc} not installed (.ci/run installs it)")
-    if "-march=x86-64-v3" in flags and not _has_v3():
-        flags = ()
-    src = tmp_path / "atan2.c"
-    src.write_text("#include <math.h>\n" + GUARD + "#include <string.h>\n#define casadi_real double\n"
-                   + vtrig.prelude(sincos=False) + ATAN2_MAIN)
-    exe = tmp_path / "atan2"
-    base = [f for f in BASE_FLAGS if f != "-ffp-contract=off"]
-    subprocess.run([cc, *WARNINGS, *(BASE_FLAGS if cc == "gcc" else base), "-O2", *flags, str(src), "-o", str(exe), "-lm"],
-                   check=True)
+    exe = _kernel_exe(tmp_path, cc, flags, ATAN2_MAIN, sincos=False, atan2=True)
     y, x = _atan2_values()
     np.concatenate([y, x]).tofile(tmp_path / "yx.f64")
     subprocess.run([str(exe), str(tmp_path / "yx.f64"), str(tmp_path / "t.f64"), str(len(y))], check=True)

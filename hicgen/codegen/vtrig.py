@@ -238,8 +238,9 @@ def _drop_unused_sparsities(source: str) -> str:
 def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
     """source, header with each public function of `cores` computed as gather + hicgen_sincos + its core.
 
-    cores: {public name: dict(core=name of the core function in the same source, hoisted=[(input, entry)],
-    n_in=the public function's inputs, core_sz_arg=the core's sz_arg, input_names=[...])}."""
+    cores: {public name: core_spec(...)}: the core's name in the same source, its hoisted (input, entry) list,
+    the public function's n_in and input names, the core's sz_arg, and the core Function itself (its body is
+    emit.py's when it has atan2)."""
     from hicgen.codegen import emit  # emit imports this module
 
     if not cores:
@@ -256,7 +257,7 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
         if head not in source:
             raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
         source = source.replace(head, "HICGEN_INLINE " + head[len("static "):])
-        if spec.get("function") is not None and emit.has_atan2(spec["function"]):
+        if emit.has_atan2(spec["function"]):  # casadi's body calls libm's atan2 here: emit.py writes it
             i = source.index("HICGEN_INLINE " + head[len("static "):])
             i = source.index("\n", i) + 1  # the body after its head line
             j = source.index("\n}\n", i)
