@@ -286,14 +286,18 @@ def test_wrap_on_any_number_of_joints_equals_the_graph(tmp_path, n):
             vv = np.array([1.0, 1.0])  # ties of the comparisons; v[1] = v[0]
         elif trial % 3 == 2:
             vv = np.array([0.0, -0.0])
-        y, a, z = np.zeros(n + n - 1), np.zeros(1), np.zeros(2)
+        y, a, z = np.full(n + n - 1, 7.0), np.full(1, 7.0), np.full(2, 7.0)
         P = ct.POINTER(ct.c_double)
         args = (P * 2)(qq.ctypes.data_as(P), None if trial % 5 == 0 else vv.ctypes.data_as(P))
-        res = (P * 3)(y.ctypes.data_as(P), a.ctypes.data_as(P), z.ctypes.data_as(P))
+        dropped = trial % 4 if trial % 4 < 3 else None  # a NULL output pointer: its results are dropped
+        res = (P * 3)(*(None if k == dropped else o.ctypes.data_as(P) for k, o in enumerate((y, a, z))))
         assert lib.g(args, res, None, None, 0) == 0
         want = full(qq, np.zeros(2) if trial % 5 == 0 else vv)
-        for got, exp in zip((y, a, z), want):
-            assert np.array_equal(got, np.array(exp).ravel(), equal_nan=True), (n, trial)
+        for k, (got, exp) in enumerate(zip((y, a, z), want)):
+            if k == dropped:
+                assert np.all(got == 7.0), (n, trial)  # untouched
+            else:
+                assert np.array_equal(got, np.array(exp).ravel(), equal_nan=True), (n, trial)
 
 
 def test_the_law_built_by_clang_equals_the_gcc_build_bit_for_bit(shipped, tmp_path):
@@ -381,3 +385,66 @@ def test_the_atan2_of_hic_tau_and_the_forward_kinematics_are_computed_together(s
     law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
     assert law.count("hicgen_atan2(ty + i, tx + i, tt + i)") == 2  # hic_tau's Euler angles (+ elbow), the FK's
     assert "atan2(a" not in law and "=atan2(" not in law
+
+
+def _core_bodies(law: str) -> list[str]:
+    """The bodies emit.py wrote (the inlined cores with an atan2 batch) of a law source."""
+    out = []
+    for m in re.finditer(r"^HICGEN_INLINE int casadi_f\d+\(const casadi_real\*\* arg, .*\{\n", law, re.M):
+        body = law[m.end():law.index("\n}\n", m.end())]
+        if "hicgen_atan2(" in body:
+            out.append(body)
+    return out
+
+
+def test_the_emitted_bodies_read_each_input_and_output_pointer_once(shipped):
+    """emit.py: a pointer per input and output, read at the top (NULL: zeros, or a scratch array), not
+    casadi's test and branch at every entry read and written."""
+    robot, ctrl = shipped
+    bodies = _core_bodies((ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text())
+    assert len(bodies) == 2  # hic_tau, forward_kinematics
+    for body in bodies:
+        reads = re.findall(r"arg\[(\d+)\]", body)
+        writes = re.findall(r"res\[(\d+)\]", body)
+        assert reads and len(reads) == 2 * len(set(reads))  # `xi = arg[i] ? arg[i] : zeros`, once
+        assert writes and len(writes) == 2 * len(set(writes))
+        assert "if (res[" not in body and "]? arg[" not in body
+        for i in set(reads):
+            assert re.search(rf"x{i}\[\d+\]", body)
+        for i in set(writes):
+            assert re.search(rf"r{i}\[\d+\]=", body)
+
+
+def _long_lived(order, deps, atan2, ins, span=16):
+    first, last = {}, {}
+    for pos, k in enumerate(order):
+        for kk in (atan2 if k == -1 else [k]):
+            first[kk] = pos
+        for j in ([j for a in atan2 for j in deps[a]] if k == -1 else deps[k]):
+            last[j] = pos
+    return sum(1 for k in first if k in last and last[k] - first[k] > span
+               and ins[k][0] not in (ca.OP_CONST, ca.OP_INPUT))
+
+
+def test_the_schedule_is_a_topological_order_with_fewer_long_lived_values(robot, primitives_dir):
+    """emit.schedule: every instruction once, after the instructions it reads, the atan2 batch after its
+    arguments; in hic_tau fewer values live across more than 16 statements than in casadi's order (what the
+    order is for; its effect on x86 instructions is measured in bench/README.md)."""
+    from hicgen.codegen import emit
+    from hicgen.symbolic.derivation import Derivation
+
+    d = Derivation(robot, primitives_dir)
+    d.functions()
+    for name in ("hic_tau", "forward_kinematics"):
+        core, _ = d.core(name)
+        ins, deps, atan2 = emit.graph(core)
+        order = emit.order(ins, deps, atan2)
+        flat = [j for k in order for j in (atan2 if k == -1 else [k])]
+        assert sorted(flat) == list(range(len(ins)))
+        at = {k: pos for pos, k in enumerate(flat)}
+        assert all(at[j] < at[k] for k in range(len(ins)) for j in deps[k])
+        if name == "hic_tau":  # against casadi's order in both parts
+            needed = set(order[:order.index(-1)])
+            plain = ([k for k in range(len(ins)) if k in needed] + [-1]
+                     + [k for k in range(len(ins)) if k not in needed and k not in set(atan2)])
+            assert _long_lived(order, deps, atan2, ins) < _long_lived(plain, deps, atan2, ins)

@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "c0742b5fb1dfcb6d3feb6e5b66173946"; }
+const char *panda_build_id(void) { return "18c409ec74aff8defe296bf27c7a65aa"; }

@@ -7,14 +7,22 @@ keep_atan2=True)), one statement per instruction, its value named after a slot f
 casadi names its work slots: gcc allocates registers better from that than from one variable per value), in
 three parts:
 
-1. the instructions the atan2 arguments depend on, in casadi's order;
+1. the instructions the atan2 arguments depend on;
 2. the atan2, gathered into lanes: hicgen_atan2 (hicgen/codegen/vtrig.py), the operations of
    elementary.atan2 in the same order, so each lane gives the scalar graph's bits;
-3. every other instruction, in casadi's order.
+3. every other instruction.
+
+Parts 1 and 3 are each in the order of `schedule` (a depth-first walk from the outputs, Sethi-Ullman
+operand order), which keeps fewer values live at once than casadi's order. Each input's and output's
+pointer is read once at the top, a NULL input pointing at zeros and a NULL output at a scratch array:
+casadi's `arg[i] ? arg[i][j] : 0` and `if (res[i]) res[i][j] = ...` test and branch at every entry (and, as
+a store through res may alias the pointer arrays, reload the pointer), ~230-300 x86 instructions per
+hic_tau call. As in casadi's C, the inputs and outputs must not overlap.
 
 The C is the same graph as the public function's `.casadi` file, operation for operation (the scalar
-operations are written as casadi writes them), so the bit identity of tests/test_vtrig.py holds. An atan2
-whose arguments depend on another atan2 is refused (the batch needs them independent).
+operations are written as casadi writes them, and reordering them changes no rounding), so the bit identity
+of tests/test_vtrig.py holds. An atan2 whose arguments depend on another atan2 is refused (the batch needs
+them independent).
 """
 
 from __future__ import annotations
@@ -38,12 +46,59 @@ def _literal(v: float) -> str:
     return f"({text})" if text.startswith("-") else text
 
 
+def _sethi_ullman(ks, ins, deps) -> dict[int, int]:
+    """Each instruction's register need, as Sethi and Ullman number an expression tree (the DAG taken as a
+    tree): a leaf needs 1 (a constant 0: it is a literal), an operation the most of its operands' needs,
+    each plus the number of operands evaluated before it, the larger first."""
+    inside, need = set(ks), {}
+    for k in ks:  # ks is in a topological order
+        if ins[k][0] == ca.OP_CONST:
+            need[k] = 0
+            continue
+        c = sorted((need.get(j, 1) for j in deps[k] if j in inside), reverse=True)
+        need[k] = max([c[i] + i for i in range(len(c))] + [1])
+    return need
+
+
+def schedule(ks, ins, deps) -> list[int]:
+    """ks (a topological order) reordered: a depth-first walk from each sink (an output, or a value the
+    instructions after ks read), the last sink first, each operand visited before its user and the operand of
+    the larger Sethi-Ullman need first; an instruction is written when the walk first reaches it.
+
+    What it is for: gcc at -O2 does not reorder instructions before it allocates registers on x86, so the
+    source order decides how many values are live at once. This order keeps operands close to their users:
+    fewer values live across more than 16 statements than in casadi's order (hic_tau, LWR4+: 578 against 616)
+    and 26-105 fewer x86 instructions per call in the x86-64-v3 body (bench/README.md)."""
+    inside = set(ks)
+    need = _sethi_ullman(ks, ins, deps)
+    read = {j for k in ks for j in deps[k]}
+    sinks = [k for k in ks if k not in read][::-1]
+    done: set[int] = set()
+    out: list[int] = []
+    for root in sinks + ks:  # ks: nothing is left out (every instruction reaches a sink, this is a guard)
+        stack = [(root, False)]
+        while stack:  # iterative: the walk is as deep as the graph (thousands of instructions)
+            k, expanded = stack.pop()
+            if k in done:
+                continue
+            if expanded:
+                done.add(k)
+                out.append(k)
+                continue
+            stack.append((k, True))
+            operands = sorted(dict.fromkeys(j for j in deps[k] if j in inside and j not in done),
+                              key=lambda j: -need[j])
+            stack += [(j, False) for j in reversed(operands)]  # popped in need order, the largest first
+    return out
+
+
 def has_atan2(f: ca.Function) -> bool:
     return any(f.instruction_id(k) == ca.OP_ATAN2 for k in range(f.n_instructions()))
 
 
-def body(f: ca.Function) -> list[str]:
-    """The statements of f's body (after its head line), ending with `return 0;`."""
+def graph(f: ca.Function):
+    """(ins, deps, atan2) of f's SX algorithm: each instruction's (op, inputs, outputs), the instructions whose
+    values it reads, and the atan2 instructions (refused when one depends on another)."""
     n = f.n_instructions()
     ins = [(f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)) for k in range(n)]
     cur: dict[int, int] = {}  # work slot -> the instruction whose value it holds
@@ -62,18 +117,31 @@ def body(f: ca.Function) -> list[str]:
             raise ValueError(f"emit: {f.name()}: operation {op} has no C form here")
         if op != ca.OP_OUTPUT:
             cur[i_out[0]] = k
+    return ins, deps, atan2
+
+
+def order(ins, deps, atan2) -> list[int]:
+    """The instructions in the order they are written, -1 standing for the atan2 batch: what the atan2
+    arguments need, the batch, the rest; the two parts each in `schedule`'s order."""
+    n = len(ins)
     needed, stack = set(), [j for k in atan2 for j in deps[k]]
     while stack:  # the instructions the atan2 arguments depend on
         j = stack.pop()
         if j not in needed:
             needed.add(j)
             stack += deps[j]
-
-    first = [k for k in range(n) if k in needed]
+    first = schedule([k for k in range(n) if k in needed], ins, deps)
     done = set(first) | set(atan2)
-    order = first + ([-1] if atan2 else []) + [k for k in range(n) if k not in done]  # -1: the atan2 batch
-    last: dict[int, int] = {}  # value -> position of its last use in `order`
-    for pos, k in enumerate(order):
+    rest = schedule([k for k in range(n) if k not in done], ins, deps)
+    return first + ([-1] if atan2 else []) + rest
+
+
+def body(f: ca.Function) -> list[str]:
+    """The statements of f's body (after its head line), ending with `return 0;`."""
+    ins, deps, atan2 = graph(f)
+    order_ = order(ins, deps, atan2)
+    last: dict[int, int] = {}  # value -> position of its last use in `order_`
+    for pos, k in enumerate(order_):
         for j in ([j for a in atan2 for j in deps[a]] if k == -1 else deps[k]):
             last[j] = pos
 
@@ -105,9 +173,11 @@ def body(f: ca.Function) -> list[str]:
             return []
         if op == ca.OP_OUTPUT:
             release(pos, d)
-            return [f"  if (res[{i_out[0]}]!=0) res[{i_out[0]}][{i_out[1]}]={value[d[0]]};"]
+            outputs.add(i_out[0])
+            return [f"  r{i_out[0]}[{i_out[1]}]={value[d[0]]};"]
         if op == ca.OP_INPUT:
-            expr = f"arg[{i_in[0]}]? arg[{i_in[0]}][{i_in[1]}] : 0"
+            inputs.add(i_in[0])
+            expr = f"x{i_in[0]}[{i_in[1]}]"
         elif op in _BIN:
             expr = _BIN[op].format(a=value[d[0]], b=value[d[1]])
         else:
@@ -116,8 +186,10 @@ def body(f: ca.Function) -> list[str]:
         value[k] = take()
         return [f"  {value[k]}={expr};"]
 
+    inputs: set[int] = set()
+    outputs: set[int] = set()
     out = []
-    for pos, k in enumerate(order):
+    for pos, k in enumerate(order_):
         if k != -1:
             out += statement(pos, k)
             continue
@@ -132,4 +204,13 @@ def body(f: ca.Function) -> list[str]:
         out.append(f"  for (i = 0; i < {lanes}; i += HICGEN_TRIG_LANES) hicgen_atan2(ty + i, tx + i, tt + i);")
     names = [f"a{i}" for i in range(slots)]
     decls = [f"  casadi_real {', '.join(names[i:i + 12])};" for i in range(0, len(names), 12)]
+    # each input's pointer read once, a NULL one pointing at zeros (casadi's `arg[i] ? arg[i][j] : 0`): no
+    # test and branch per entry read (~2 x86 instructions each, and the branches split the body into blocks)
+    zeros = max((f.nnz_in(i) for i in inputs), default=0)
+    decls += [f"  static const casadi_real zeros[{zeros}] = {{0}};"] if inputs else []
+    decls += [f"  const casadi_real* x{i} = arg[{i}] ? arg[{i}] : zeros;" for i in sorted(inputs)]
+    # each output's pointer read once, a NULL one pointing at a scratch array the results are dropped into
+    sink = max((f.nnz_out(i) for i in outputs), default=0)
+    decls += [f"  casadi_real sink[{sink}];"] if outputs else []
+    decls += [f"  casadi_real* r{i} = res[{i}] ? res[{i}] : sink;" for i in sorted(outputs)]
     return decls + (["  int i;"] if atan2 else []) + out + ["  return 0;"]
