@@ -88,8 +88,16 @@ def shipped(request):
     return _SHIPPED_CACHE[name]
 
 
+def cpu_has_avx2() -> bool:
+    """The CPU runs the law's dispatched body (AVX2, hicgen/codegen/cfix.py)."""
+    try:
+        return " avx2" in open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+
+
 def cpu_has_v3() -> bool:
-    """The CPU runs x86-64-v3 code (the law's dispatched body; the bench's and tests' -march=x86-64-v3 builds)."""
+    """The CPU runs x86-64-v3 code (the bench's and tests' -march=x86-64-v3 builds)."""
     try:
         flags = open("/proc/cpuinfo").read()
     except OSError:

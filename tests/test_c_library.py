@@ -206,7 +206,7 @@ def test_installed_headers_compile_alone(installed, tmp_path, lang):
 
 @pytest.mark.skipif(platform.machine() != "x86_64", reason="the CPU clones are x86-64 only (one generic body elsewhere)")
 def test_make_lib_holds_both_law_bodies_and_the_generic_only_override_builds_one(installed, tmp_path):
-    """build.mk's claim: the installed library holds a generic and an x86-64-v3 body of each law function, and
+    """build.mk's claim: the installed library holds a generic and an AVX2 body of each law function, and
     `make lib HICGEN_OPT="-O2 -DHICGEN_NO_CPU_CLONES"` builds a library with the generic body only."""
     def ifuncs(so):
         syms = subprocess.run(["nm", str(so)], capture_output=True, text=True, check=True).stdout

@@ -1,14 +1,16 @@
-"""The law's CPU clones (hicgen/codegen/cfix.py clone_for_cpus): the library picks an x86-64-v3 body on
-CPUs that have it, and that body gives bit-identical results to the generic one, for every function of
-every shipped robot."""
+"""The law's CPU clones (hicgen/codegen/cfix.py clone_for_cpus): the library picks an AVX2 body on CPUs
+that have it, and that body gives bit-identical results to the generic one, for every function of every
+shipped robot; the library holds no FMA instruction."""
 
 import platform
+import re
+import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import cpu_has_v3
+from conftest import cpu_has_avx2
 from hicgen.controller import Controller
 
 GENERIC = ("-O2", "-DHICGEN_NO_CPU_CLONES")
@@ -44,5 +46,32 @@ def test_the_v3_clone_is_picked_and_equals_the_generic_body_bit_for_bit(shipped)
                 assert np.array_equal(np.asarray(a[o]), np.asarray(b[o]), equal_nan=True), (name, o, k)
             compared += 1
     print(f"\n{ctrl.manifest['robot']}: {compared} calls bit-identical; the CPU "
-          f"{'runs the x86-64-v3 clone' if cpu_has_v3() else 'has no x86-64-v3: both ran the generic body'}")
+          f"{'runs the AVX2 clone' if cpu_has_avx2() else 'has no AVX2: both ran the generic body'}")
     assert compared == 60 * len(ctrl.manifest["functions"])
+
+
+FMA = re.compile(r"\bv?f(n?)m(add|sub|addsub|subadd)\d{3}[ps][sd]\b")
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64" or shutil.which("objdump") is None,
+                    reason="x86-64 mnemonics, read with binutils' objdump")
+def test_the_library_holds_no_fma_instruction(shipped, tmp_path):
+    """The C is the graph's operations with no a*b+c fused (-ffp-contract=off); gcc 12's SLP vectorizer fuses
+    add/sub pairs anyway (vfmsubadd) where the target has FMA, so the dispatched body is AVX2 without FMA.
+    Every instruction of the default build is read: none is an FMA. The check sees one: the same sources
+    built with -march=x86-64-v3 hold some (Panda's approach_tau)."""
+    robot, ctrl = shipped
+    lib = ctrl.provenance["library"]
+    text = subprocess.run(["objdump", "-d", "--no-show-raw-insn", lib], capture_output=True, text=True,
+                          check=True).stdout
+    assert "vmulsd" in text or "mulsd" in text  # the disassembly is there
+    fused = [line for line in text.splitlines() if FMA.search(line)]
+    assert fused == [], fused[:5]
+    if ctrl.manifest["robot"] == "panda":  # the adversarial case: what the check would see
+        from hicgen.codegen.build import build_library
+
+        so = build_library(ctrl.gen_dir, f"hicgen_{ctrl.manifest['prefix']}", opt=("-O2", "-march=x86-64-v3"),
+                           build=tmp_path, log=lambda m: None)
+        v3 = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(so)], capture_output=True, text=True,
+                            check=True).stdout
+        assert any(FMA.search(line) for line in v3.splitlines())

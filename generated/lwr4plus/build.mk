@@ -8,7 +8,7 @@ HICGEN_NJ          := 7
 HICGEN_SOURCES     := lwr4plus.c lwr4plus_ftcal.c lwr4plus_law.c
 HICGEN_HEADERS     := lwr4plus.h lwr4plus_ftcal.h lwr4plus_law.h
 HICGEN_CFLAGS      := -std=c99 -Wall -Wextra -Werror -fno-strict-aliasing -ffp-contract=off -fPIC
-# The law holds a generic and an x86-64-v3 body of each function (gcc on x86-64 Linux), the CPU's picked at
+# The law holds a generic and an AVX2 (no FMA) body of each function (gcc on x86-64 Linux), the CPU's picked at
 # load; `make lib HICGEN_OPT="-O2 -DHICGEN_NO_CPU_CLONES"` builds the generic body only.
 HICGEN_OPT         := -O2
 HICGEN_LDFLAGS     := -Wl,-Bsymbolic

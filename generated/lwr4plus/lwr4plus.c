@@ -1235,4 +1235,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 3u; }
-const char *lwr4plus_build_id(void) { return "0b287952300a3a4999e29e3ab2fdfde2"; }
+const char *lwr4plus_build_id(void) { return "755d21f1f36671743f4556474811b64e"; }

@@ -1229,4 +1229,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "18c409ec74aff8defe296bf27c7a65aa"; }
+const char *panda_build_id(void) { return "4ba899cedbd705820a8d953657c74f4b"; }

@@ -1219,4 +1219,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "825d0e427e9c764447396648bb4eac98"; }
+const char *ur5_build_id(void) { return "32eeaf313673e5bb2c7c7a238397d3f7"; }

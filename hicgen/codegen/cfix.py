@@ -10,13 +10,16 @@
 - `guard_arithmetic`: refuses -ffast-math, -fassociative-math and x87 evaluation (#error), no contraction
   under clang: the law's exact roundings and its bit identity with the .casadi graph need the arithmetic as
   written.
-- `clone_for_cpus`: each casadi function body is compiled twice, for generic x86-64 and for
-  x86-64-v3 (AVX2, FMA, BMI2: Haswell 2013 and later), and the loader picks the clone the CPU runs
-  (gcc's target_clones, an ifunc). The v3 clone's VEX three-operand forms drop the register copies
+- `clone_for_cpus`: each casadi function body is compiled twice, for generic x86-64 and for AVX2
+  (Haswell 2013 and later; gcc's `target_clones("avx2")`: AVX2 without FMA), and the loader picks the
+  clone the CPU runs (an ifunc). The AVX2 clone's VEX three-operand forms drop the register copies
   SSE2 needs (~700 movapd in hic_tau): -17 % instructions per call. The results are bit-identical:
   the C is ISO C99 with -ffp-contract=off, so no a*b+c is fused, and both clones call the same libm
-  (tests/test_cpu_clones.py compares them). gcc on x86-64 glibc only; elsewhere, and with
-  -DHICGEN_NO_CPU_CLONES, one generic body.
+  (tests/test_cpu_clones.py compares them). Not `arch=x86-64-v3`: its FMA let gcc 12's SLP vectorizer
+  fuse a pair of a*b+c and a*b-c into one vfmsubadd despite -ffp-contract=off (Panda's approach_tau: 1
+  ulp off the graph in 27 of 400 calls at the edges of sincos; tests/test_vtrig.py found it), and the
+  library must not hold an FMA instruction (tests/test_cpu_clones.py). gcc on x86-64 glibc only;
+  elsewhere, and with -DHICGEN_NO_CPU_CLONES, one generic body.
 """
 
 from __future__ import annotations
@@ -80,7 +83,7 @@ def guard_arithmetic(source: str) -> str:
 
 CLONES_MACRO = """/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
-#define HICGEN_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define HICGEN_CPU_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define HICGEN_CPU_CLONES
 #endif

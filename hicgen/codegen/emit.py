@@ -12,8 +12,10 @@ three parts:
    elementary.atan2 in the same order, so each lane gives the scalar graph's bits;
 3. every other instruction.
 
-Parts 1 and 3 are each in the order of `schedule` (a depth-first walk from the outputs, Sethi-Ullman
-operand order), which keeps fewer values live at once than casadi's order. Each input's and output's
+In a body with an atan2 batch (hic_tau, forward_kinematics), parts 1 and 3 are each in the order of
+`schedule` (a depth-first walk from the outputs, Sethi-Ullman operand order), which keeps fewer values
+live at once than casadi's order; the others keep casadi's order (see `body`). Every core is written
+here, with or without atan2. Each input's and output's
 pointer is read once at the top, a NULL input pointing at zeros and a NULL output at a scratch array:
 casadi's `arg[i] ? arg[i][j] : 0` and `if (res[i]) res[i][j] = ...` test and branch at every entry (and, as
 a store through res may alias the pointer arrays, reload the pointer), ~230-300 x86 instructions per
@@ -68,7 +70,7 @@ def schedule(ks, ins, deps) -> list[int]:
     What it is for: gcc at -O2 does not reorder instructions before it allocates registers on x86, so the
     source order decides how many values are live at once. This order keeps operands close to their users:
     fewer values live across more than 16 statements than in casadi's order (hic_tau, LWR4+: 578 against 616)
-    and 26-105 fewer x86 instructions per call in the x86-64-v3 body (bench/README.md)."""
+    and 26-105 fewer x86 instructions per call in the AVX2 body (bench/README.md)."""
     inside = set(ks)
     need = _sethi_ullman(ks, ins, deps)
     read = {j for k in ks for j in deps[k]}
@@ -120,9 +122,9 @@ def graph(f: ca.Function):
     return ins, deps, atan2
 
 
-def order(ins, deps, atan2) -> list[int]:
+def order(ins, deps, atan2, reorder: bool = True) -> list[int]:
     """The instructions in the order they are written, -1 standing for the atan2 batch: what the atan2
-    arguments need, the batch, the rest; the two parts each in `schedule`'s order."""
+    arguments need, the batch, the rest; the two parts each in `schedule`'s order (reorder), or casadi's."""
     n = len(ins)
     needed, stack = set(), [j for k in atan2 for j in deps[k]]
     while stack:  # the instructions the atan2 arguments depend on
@@ -130,16 +132,21 @@ def order(ins, deps, atan2) -> list[int]:
         if j not in needed:
             needed.add(j)
             stack += deps[j]
-    first = schedule([k for k in range(n) if k in needed], ins, deps)
+    keep = schedule if reorder else (lambda ks, ins, deps: ks)
+    first = keep([k for k in range(n) if k in needed], ins, deps)
     done = set(first) | set(atan2)
-    rest = schedule([k for k in range(n) if k not in done], ins, deps)
+    rest = keep([k for k in range(n) if k not in done], ins, deps)
     return first + ([-1] if atan2 else []) + rest
 
 
-def body(f: ca.Function) -> list[str]:
-    """The statements of f's body (after its head line), ending with `return 0;`."""
+def body(f: ca.Function, reorder: bool | None = None) -> list[str]:
+    """The statements of f's body (after its head line), ending with `return 0;`. reorder: write it in
+    `schedule`'s order; by default where f has an atan2 batch (hic_tau, forward_kinematics): on hic_tau it
+    saves 26-105 x86 instructions per call and 1-3 % time, but approach_tau (no atan2) took 15 % more time in
+    that order than in casadi's, at the same instruction count (gcc does not schedule before it allocates
+    registers on x86, and the depth-first order puts dependent operations back to back)."""
     ins, deps, atan2 = graph(f)
-    order_ = order(ins, deps, atan2)
+    order_ = order(ins, deps, atan2, bool(atan2) if reorder is None else reorder)
     last: dict[int, int] = {}  # value -> position of its last use in `order_`
     for pos, k in enumerate(order_):
         for j in ([j for a in atan2 for j in deps[a]] if k == -1 else deps[k]):
@@ -159,7 +166,7 @@ def body(f: ca.Function) -> list[str]:
 
     def take() -> str:
         nonlocal slots
-        if free:
+        if free and not __import__("os").environ.get("HICGEN_SSA"):
             free.sort(reverse=True)
             return f"a{free.pop()}"
         slots += 1

@@ -14,7 +14,7 @@ equals the law's .casadi file bit for bit (tests/test_vtrig.py), the CPU clones 
 `-DHICGEN_SCALAR_TRIG` (one lane, plain C99) equals both.
 
 The vectors are GNU C vector extensions (gcc, clang): in the generic x86-64 body they are pairs of SSE2
-operations, in the x86-64-v3 body AVX2 ones. Any other compiler gets the scalar lane.
+operations, in the AVX2 body 256-bit ones. Any other compiler gets the scalar lane.
 
 `wrap` edits casadi's generated source: the public function's body is replaced by the gather and a call
 of the core's body (always inlined), and the core's own exported API is removed (it is not part of the
@@ -240,7 +240,7 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
 
     cores: {public name: core_spec(...)}: the core's name in the same source, its hoisted (input, entry) list,
     the public function's n_in and input names, the core's sz_arg, and the core Function itself (its body is
-    emit.py's when it has atan2)."""
+    emit.py's)."""
     from hicgen.codegen import emit  # emit imports this module
 
     if not cores:
@@ -257,11 +257,11 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
         if head not in source:
             raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
         source = source.replace(head, "HICGEN_INLINE " + head[len("static "):])
-        if emit.has_atan2(spec["function"]):  # casadi's body calls libm's atan2 here: emit.py writes it
-            i = source.index("HICGEN_INLINE " + head[len("static "):])
-            i = source.index("\n", i) + 1  # the body after its head line
-            j = source.index("\n}\n", i)
-            source = source[:i] + "\n".join(emit.body(spec["function"])) + source[j:]
+        # emit.py writes every core's body: the atan2 batch if any, each input and output pointer read once
+        i = source.index("HICGEN_INLINE " + head[len("static "):])
+        i = source.index("\n", i) + 1  # the body after its head line
+        j = source.index("\n}\n", i)
+        source = source[:i] + "\n".join(emit.body(spec["function"])) + source[j:]
         source, header = _drop_api(source, header, spec["core"])
     source = _drop_unused_sparsities(source)
     # the prelude before the first casadi function body (the helpers and constants precede it)
