@@ -91,7 +91,8 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "one LDL^T of Lambda_S^-1 with short pivots raised (was: exact LDL^T, then that of Lambda_S^-1 + mu I)",
           "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)",
           "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)",
-          "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time (hicgen/codegen/vtrig.py, emit.py; were scalar SX)"]
+          "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time; the body written from the SX "
+          "instructions, pointers read once, depth-first (hicgen/codegen/vtrig.py, emit.py; were scalar SX in casadi's C)"]
 INLINE_TRIG = len(LEVERS) - 1  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
 VTRIG = len(LEVERS)  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
 

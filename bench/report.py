@@ -193,7 +193,7 @@ def table(r: dict) -> str:
 
     t = r["targets"]
     L += [f"**Targets** (issue 11): >= 5x best Pinocchio C++ at the default build: {'met' if t['speedup_ge_5'] else 'missed'} "
-          f"({r['speedup_vs_pinocchio_cpp']:.2f}x, the x86-64-v3 body on this CPU, against {r['pinocchio_cpp_best_baseline']} "
+          f"({r['speedup_vs_pinocchio_cpp']:.2f}x, the AVX2 body on this CPU, against {r['pinocchio_cpp_best_baseline']} "
           f"-O3 generic x86-64; the generic body alone: {r.get('speedup_vs_pinocchio_cpp_generic', float('nan')):.2f}x); "
           f"<= 4.6k x86 instructions per call (callgrind, default build): {'met' if t['callgrind_le_4600'] else 'missed'} "
           f"({irs('gen_O2')}; generic body {irs('gen_O2_generic')}); runtime step_hic's worst case over the adversarial inputs <= 1.5x "

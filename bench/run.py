@@ -53,10 +53,11 @@ NATIVE = ("-O3", "-march=native")
 # The generated library's compile flags under test: (label, flags). The first is the default build
 # (hicgen.codegen.build: -O2); every other is checked against it on every bench state (a deviation
 # of 0 = bit-identical results). x86-64-v3 = AVX2 + FMA + BMI (Haswell, 2013, and later); the
-# generated C is ISO C99, so gcc contracts no a*b+c into an FMA (-ffp-contract=off).
+# generated C is ISO C99, so gcc contracts no a*b+c into an FMA (-ffp-contract=off), but its SLP vectorizer
+# may still fuse add/sub pairs (vfmsubadd) where the target has FMA: v3 and native may deviate by an ulp.
 # clang (when installed) the same way: it has no -ffp-contract=fast default either.
-# The default build holds two bodies of each law function, generic and x86-64-v3, and the loader picks the CPU's
-# (hicgen/codegen/cfix.py clone_for_cpus); O2_generic is the same build with the generic body only.
+# The default build holds two bodies of each law function, generic and AVX2 (no FMA), and the loader picks the
+# CPU's (hicgen/codegen/cfix.py clone_for_cpus); O2_generic is the same build with the generic body only.
 FLAG_SETS = (("O2", ("-O2",)), ("O2_generic", ("-O2", "-DHICGEN_NO_CPU_CLONES")), ("v3", ("-O2", "-march=x86-64-v3")),
              ("O2_nomath", ("-O2", "-fno-math-errno", "-fno-trapping-math")), ("native", NATIVE))
 CLANG_SETS = (("clang_O2", ("-O2",)), ("clang_v3", ("-O2", "-march=x86-64-v3"))) if shutil.which("clang") else ()
