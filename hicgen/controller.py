@@ -228,6 +228,12 @@ class Runtime:
         tau0 = None if tau_last is None else self._vec(tau_last, self.n, "tau_last")
         self.status = int(self._c["init"](self._buf, ct.byref(self._p),
                                           None if tau0 is None else tau0.ctypes.data_as(_DBL_P)))
+        if self.status and "LAW_SELFTEST" in ctrl.decode_status(self.status):
+            code, err = ctrl.law_selftest()
+            raise ProvenanceError(f"{ctrl.prefix}_init refused: the law's self-test gives outputs {err:.3g} off the "
+                                  f"verified graph's (relative; the tolerance is {ctrl.selftest_tol:g}): a law object "
+                                  "of another generation, or a build that reorders or approximates its arithmetic; "
+                                  f"{ctrl._fix()}")
         if self.status:
             raise ParameterError(f"{ctrl.prefix}_init refused: {self._bad_param_message()} "
                                  f"({', '.join(ctrl.decode_status(self.status))})")
@@ -469,7 +475,8 @@ class Controller:
         P, lib, c = self.prefix, self.lib, {}
         sig = {"init": ct.c_uint32, "set_params": ct.c_uint32, "approach_start": ct.c_uint32,
                "step_approach": ct.c_uint32, "step_hic": ct.c_uint32, "tare_start": ct.c_uint32,
-               "clear_faults": ct.c_uint32, "get_diagnostics": None, "get_params": None, "bad_param": ct.c_char_p}
+               "clear_faults": ct.c_uint32, "get_diagnostics": None, "get_params": None, "bad_param": ct.c_char_p,
+               "law_selftest": ct.c_uint32}
         for name, restype in sig.items():
             f = getattr(lib, f"{P}_{name}")
             f.restype = restype
@@ -495,6 +502,16 @@ class Controller:
         if self.lib is None:
             raise RuntimeError("the runtime needs the compiled library (backend='c')")
         return Runtime(self, params, tau_last)
+
+    selftest_tol = runtime_spec.SELFTEST_TOL
+
+    def law_selftest(self) -> tuple[int, float]:
+        """(code, max_err) of <P>_law_selftest: 0 the library's law equals the graph bit for bit on its built-in
+        inputs, 1 within SELFTEST_TOL, 2 beyond (init refuses it)."""
+        if self.lib is None:
+            raise RuntimeError("the self-test needs the compiled library (backend='c')")
+        err = ct.c_double(0.0)
+        return int(self._runtime_functions["law_selftest"](ct.byref(err))), float(err.value)
 
     def decode_status(self, status: int) -> list[str]:
         return [name for name, bit in sorted(self.status_bits.items(), key=lambda kv: kv[1]) if status & (1 << bit)]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-ABI_VERSION = 3  # bump on any change of the C structs, function signatures or status bits
+ABI_VERSION = 4  # bump on any change of the C structs, function signatures or status bits
 
 # A bound is a number, or the name of a per-joint vector of the robot model (resolved per robot at
 # generation): "q_lower", "q_upper" (URDF position limits), "qd_limit" (URDF velocity limits),
@@ -208,6 +208,8 @@ STATUS_BITS = (
     StatusBit("F_DES_LIMIT", 10, "HOLD", "commanded force beyond F_des_max"),
     StatusBit("EULER_SINGULAR", 11, "BRAKE", "cos(theta) of E under cos_min (ZYX singularity)"),
     StatusBit("NONFINITE_OUTPUT", 12, "BRAKE", "the law produced a non-finite torque"),
+    StatusBit("LAW_SELFTEST", 13, "ZERO", "init: the law's outputs on its built-in inputs differ from the "
+                                          "graph's beyond SELFTEST_TOL (see law_selftest)"),
     # warnings: this step only
     StatusBit("DAMPED_FALLBACK", 16, None, "LDL pivot under pivot_min: the damped law was used"),
     StatusBit("NULL_EULER_SINGULAR", 17, None, "null-space attitude frame near its ZYX singularity (guarded)"),
@@ -224,6 +226,13 @@ STATUS_BITS = (
 )
 
 FAULT_MASK = 0x0000FFFF
+
+# The law's self-test (<P>_law_selftest, run by <P>_init): each law function on one set of inputs, its outputs
+# against the .casadi graph's (casadi's VM at generation) as |a - b| / (1 + |b|). 0 when the build computes
+# the graph's operations as written; an ulp here and there for a build that rounds differently (FMA
+# contraction, x87); far above for a law object of another generation, a reassociating or approximating build.
+SELFTEST_TOL = 1e-9
+SELFTEST_SEED = 20260413
 
 
 def fault_reaction(bits: int) -> str:

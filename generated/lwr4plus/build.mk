@@ -3,7 +3,7 @@
 # source (the Python loader builds its library with the same); do not edit (run `make generate`).
 HICGEN_ROBOT       := lwr4plus
 HICGEN_LIB         := hicgen_lwr4plus
-HICGEN_ABI_VERSION := 3
+HICGEN_ABI_VERSION := 4
 HICGEN_NJ          := 7
 HICGEN_SOURCES     := lwr4plus.c lwr4plus_ftcal.c lwr4plus_law.c
 HICGEN_HEADERS     := lwr4plus.h lwr4plus_ftcal.h lwr4plus_law.h

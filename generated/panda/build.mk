@@ -3,7 +3,7 @@
 # source (the Python loader builds its library with the same); do not edit (run `make generate`).
 HICGEN_ROBOT       := panda
 HICGEN_LIB         := hicgen_panda
-HICGEN_ABI_VERSION := 3
+HICGEN_ABI_VERSION := 4
 HICGEN_NJ          := 7
 HICGEN_SOURCES     := panda.c panda_ftcal.c panda_law.c
 HICGEN_HEADERS     := panda.h panda_ftcal.h panda_law.h

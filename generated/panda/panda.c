@@ -65,7 +65,7 @@ typedef char assert_casadi_real_is_double_[(sizeof(casadi_real) == sizeof(double
 
 #define ST(c) ((state_t *)(void *)(c))
 
-static const uint32_t fault_reaction_[16] = { R_ZERO, R_ZERO, R_ZERO, R_BRAKE, R_BRAKE, R_BRAKE, R_HOLD, R_BRAKE, R_RETRACT, R_RETRACT, R_HOLD, R_BRAKE, R_BRAKE, R_NONE, R_NONE, R_NONE };
+static const uint32_t fault_reaction_[16] = { R_ZERO, R_ZERO, R_ZERO, R_BRAKE, R_BRAKE, R_BRAKE, R_HOLD, R_BRAKE, R_RETRACT, R_RETRACT, R_HOLD, R_BRAKE, R_BRAKE, R_ZERO, R_NONE, R_NONE };
 
 static int all_finite(const double *v, int n) {
   int i;
@@ -701,6 +701,105 @@ static void derive(state_t *s) {
                                         : 1.0;
 }
 
+/* The law's self-test: each law function on one set of inputs (hicgen/codegen/generate.py selftest_cases),
+ * its outputs against the .casadi graph's, computed at generation by casadi's VM, as exact doubles. */
+static const double selftest_in_hic_tau_[89] = { 0x1.0130362259640p-6, -0x1.50faae45e0de0p-3, 0x1.2f929e65c02e4p-2, 0x1.729dee313d5d2p-1, -0x1.3060310990a46p-1, -0x1.a298462749304p-2, -0x1.15c0ed37f6670p-1, 0x1.c4fddc91a58b8p-1, 0x1.6e821dcd2fd34p-2, 0x1.7742805cf8942p-2, -0x1.814e5afbc39f3p-6, -0x1.6add948b08931p-2, -0x1.4bdf1a683273dp-2, -0x1.5a9ce9a0548adp-2, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.204fcdc430736p-1, 0x1.5f912851e8cf5p-3, 0x1.c262d3889a2aep-1, -0x1.db188eb3638fap-3, 0x1.14ef460772edep-1, -0x1.53694582cca8cp-6, -0x1.6cce41a2ca638p-1, 0x1.bc11edd09d9b5p-1, 0x1.39b5a7d58b70bp-2, 0x1.fb343d2d43166p-4, -0x1.643be2480dbb2p-4, -0x1.09462cec4ef01p-4, 0x1.a6a846740a7f5p-4, -0x1.ce6fa6d9295d1p-5, -0x1.2e9b1c10a88e9p-1, 0x1.778dc5991ff0ap-2, -0x1.36393459befa9p-1, -0x1.4717190597fc2p-1, 0x1.eed1e8a0aa0d3p-3, -0x1.12e712063a78fp-2, 0x1.02f3606136c26p-1, -0x1.5989182afbe41p-5, 0x1.444a0a9973553p-3, -0x1.a47313ab573fap-2, 0x1.7d99d967537b0p-3, -0x1.d508c5ada6ad4p-3, 0x1.4503904af983ap-3, 0x1.ec7e45d207411p-3, 0x1.b98d6ce50fbbep-2, 0x1.2519ab7aa8520p-1, -0x1.c01f5a23022bdp-2, -0x1.582253382aff0p-1, 0x1.6958abb0739d2p-2, 0x1.4d6bb5b48f4edp-2, -0x1.d6c18c6d66a5ep-3, -0x1.234e73471fa82p-3, -0x1.44e951c9d37abp-3, -0x1.27bd9deb879b2p+0, 0x1.344143753a4dep-2, -0x1.37c7591bf9f21p-7, 0x1.2c390b11ae335p-1, 0x1.b9d13bc6eef02p-5, -0x1.1499a1b8a2356p-1, 0x1.075d8bb1a3e72p-3, -0x1.0026ad1aea801p-3, 0x1.85036026a3e0fp-2, -0x1.da7652bfef2a0p-5, 0x1.441261d73b06ep-2, -0x1.83333dade0034p-4, -0x1.9657f6ea314f6p-3, 0x1.2b94bf4de3f7ep-10, -0x1.9a94833e73bfep-2, -0x1.a3917fe69a4a0p-1, 0x1.26fa9068b649dp-3, -0x1.8d4c95a78d6c1p-1, 0x1.0706529c1f720p+0, -0x1.7fada2db9995cp-1, 0x1.4e3e0eb0f8035p-1, 0x1.943d42f4f94dep-1, -0x1.649355d3e8772p-1, 0x1.277f1c59d0f83p+0, -0x1.da47520e117cfp-4, 0x1.9c0b894d7deb8p-7, 0x1.e1de7d33a0ae0p-2, -0x1.32f2ff8547826p-5, -0x1.82f1d481534f0p-1, -0x1.5ad2d3294f0f7p-6, 0x1.de07cb69c03edp-2, 0x1.9a63e2af61782p-4, 0x1.0c6f7a0b5ed8dp-20, 0x1.0624dd2f1a9fcp-10, 0x1.999999999999ap-5 };
+static const double selftest_out_hic_tau_[31] = { 0x1.08b3ccb509512p+1, 0x1.5a0161f6edb1ep+0, 0x1.8014c993cd7d4p+0, 0x1.4fe2c8cd82a05p+0, 0x1.04f06f8832f01p-3, -0x1.616f0ccd96151p-1, -0x1.ce219b59911cap-2, -0x1.4505647a04e51p-1, -0x1.4b6e3b94b11dcp-6, 0x1.5b1b1478fb682p-1, 0x1.3a70a1244eb4fp+0, -0x1.f11724986c1f1p-2, -0x1.293182a3a913fp-2, 0x1.8404c83179888p-4, -0x1.d9b9c5bdebd1cp-4, 0x1.14fbec414dd24p-8, 0x1.1a5e43c901061p+0, 0x1.25c3a4b0259c8p-3, 0x1.6b18136b5af51p-1, 0x1.9a4b49afc3a12p-2, -0x1.3728993c6fbe6p-2, -0x1.b8dcd30c92177p-1, 0x1.3fe310ce803a5p+0, -0x1.e4c0b4d46663cp-1, 0x1.4caf00412e6c0p-2, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.0a0abd88103fep-3, 0x1.c4d939e29ae9bp-1, 0x1.0000000000000p+0 };
+static const double selftest_in_approach_tau_[49] = { -0x1.ee1d96475cb38p-1, -0x1.7502077329f78p-1, -0x1.b83a37e0c271ap-1, -0x1.795ebb168765cp-2, -0x1.20d3b83daeff0p-2, -0x1.4f12e0c84d31ap-1, 0x1.cd541d00d0b9cp-1, -0x1.4c20e328a2e01p-2, -0x1.6b500eff5d740p-1, 0x1.8a535d3547941p-4, -0x1.ac6bc1128f95bp-1, -0x1.1bfcec18f1262p-3, -0x1.f3a895b63181bp-2, -0x1.63e8954ae5602p-2, 0x1.8f433f7101c3ep-3, 0x1.fb0f2a13a3c93p-2, 0x1.d578fd0acd041p-1, 0x1.b4c4299f1bb6fp-5, -0x1.3de8abf400f51p-4, -0x1.0d9cb235a5758p-1, -0x1.2954984bfdf57p+0, 0x1.2a9fd7829a9fep-1, -0x1.d65ebeb08fa57p-3, 0x1.77771bbb23ff9p-5, -0x1.ee7e8fd92cf64p-3, -0x1.6bf53fc186d50p-2, 0x1.1fb13854a72b4p-1, 0x1.d7b552fa76e1ep-1, 0x1.3c77254034e41p-5, 0x1.6a4d9aaf4d72ep-1, 0x1.30a0ed1132b16p-2, 0x1.c81c47f5c8330p-2, -0x1.54fb8470d70adp+0, 0x1.0892242158203p-2, 0x1.aad7ab95898cdp-6, -0x1.488c0e4f48606p-3, 0x1.4e982309a4c71p+0, 0x1.573eab989093fp-1, 0x1.082510a1db6b4p-3, -0x1.40090c3ec09b5p-5, 0x1.13f79c3878878p-2, 0x1.1ffcd750a35afp-1, -0x1.00e52199e8bdfp-3, 0x1.28680da9e58f4p-1, -0x1.3c3c58fcc76dbp-2, -0x1.952f5c1fc85cap-2, 0x1.3b81d40e50590p-2, 0x1.f85d06aec22f8p-3, -0x1.d019973589797p-1 };
+static const double selftest_out_approach_tau_[7] = { -0x1.18c076a1ea760p-3, 0x1.e6fe359fdbd4ep+2, 0x1.57d831aca5d00p+0, -0x1.6dd16a5cae758p+0, 0x1.9d9d6f1052ecdp-4, 0x1.d685a6e12b892p-4, -0x1.5c28598fc0640p-8 };
+static const double selftest_in_ft_wrench_[23] = { -0x1.3ff421d6270d2p-1, 0x1.0d3fc090168f4p-2, -0x1.0bfd034a501f0p-2, 0x1.6f79d9f9cb08cp-1, 0x1.e5f8fb480fe68p-1, -0x1.dc4072fe385f0p-3, -0x1.e00a6cab19d82p-1, 0x1.cc748ad7a7d19p-2, 0x1.3d275a1186108p-3, 0x1.1ff3f3244823fp-2, -0x1.13a090ca2c338p-1, -0x1.9ed8390ae4801p-4, -0x1.4d1961292dd9ep-2, 0x1.5c8e1c4834d39p-6, 0x1.42b9926656a13p-2, -0x1.22ac48f6b0e91p-2, -0x1.34da6ea56889dp-2, -0x1.09965d9f7750ep-1, 0x1.732d8fcff597cp-2, 0x1.3a8055a61150ap-2, 0x1.a94c155547f1ep-2, -0x1.67bce0475dba5p-2, 0x1.12f0d5e128c66p-2 };
+static const double selftest_out_ft_wrench_[6] = { -0x1.7d6951530a6fap-2, -0x1.b4463ad9dcf94p-1, 0x1.1059c0b99f1c5p-3, -0x1.281d29da9ea47p+2, 0x1.6846809653210p-6, -0x1.d417315618bfdp-1 };
+static const double selftest_in_ft_gravity_[7] = { -0x1.c1a6cfebcef02p-1, 0x1.c1a4ba7d311e0p-2, 0x1.e0dc8fe65f9a4p-1, -0x1.9809cdf392df0p-3, -0x1.6f5d9f0bfda98p-2, -0x1.d504a5abb4268p-3, 0x1.c52292880cbe0p-3 };
+static const double selftest_out_ft_gravity_[12] = { 0x1.41ac89590d501p-1, -0x1.37ac97fa95826p-2, -0x1.6e95caeb102bbp-1, -0x1.ccbb0af825675p-2, -0x1.c92e83102fea7p-1, -0x1.f2ba54fda7d10p-7, -0x1.44f6d050701efp-1, 0x1.53ab2ef4bf269p-2, -0x1.655974a0a8710p-1, 0x1.c186673a7c783p+2, 0x1.31c85326670d7p-3, 0x1.b6332288d8ca9p+2 };
+static const double selftest_in_forward_kinematics_[7] = { -0x1.d1721069f9670p-3, -0x1.3436ccf1b66d0p-2, 0x1.0645f3466f880p-2, -0x1.221190bd793b0p-1, -0x1.2c1fde6c27b9cp-1, 0x1.8824f9b0683d0p-4, -0x1.70d852cdcc7b0p-3 };
+static const double selftest_out_forward_kinematics_[9] = { -0x1.d4de48e0a787ep-2, -0x1.79ce95b5587e1p-6, 0x1.a482ca9f1729cp-1, 0x1.9112079faf75dp-2, 0x1.d3eae7565da27p-3, -0x1.808af2e741a48p-5, 0x1.590db8fac3c11p-5, -0x1.79ce95b5587e1p-6, 0x1.a482ca9f1729cp-1 };
+
+uint32_t panda_law_selftest(double *max_err) {
+  const casadi_real *arg[19];
+  casadi_real *res[8];
+  casadi_int iw[1];
+  casadi_real w[215];
+  double out[31], err = 0.0, e;
+  int exact = 1, i;
+  arg[0] = selftest_in_hic_tau_ + 0;
+  arg[1] = selftest_in_hic_tau_ + 7;
+  arg[2] = selftest_in_hic_tau_ + 14;
+  arg[3] = selftest_in_hic_tau_ + 20;
+  arg[4] = selftest_in_hic_tau_ + 26;
+  arg[5] = selftest_in_hic_tau_ + 32;
+  arg[6] = selftest_in_hic_tau_ + 38;
+  arg[7] = selftest_in_hic_tau_ + 41;
+  arg[8] = selftest_in_hic_tau_ + 44;
+  arg[9] = selftest_in_hic_tau_ + 50;
+  arg[10] = selftest_in_hic_tau_ + 56;
+  arg[11] = selftest_in_hic_tau_ + 59;
+  arg[12] = selftest_in_hic_tau_ + 62;
+  arg[13] = selftest_in_hic_tau_ + 65;
+  arg[14] = selftest_in_hic_tau_ + 72;
+  arg[15] = selftest_in_hic_tau_ + 79;
+  arg[16] = selftest_in_hic_tau_ + 86;
+  arg[17] = selftest_in_hic_tau_ + 87;
+  arg[18] = selftest_in_hic_tau_ + 88;
+  res[0] = out + 0;
+  res[1] = out + 7;
+  res[2] = out + 13;
+  res[3] = out + 19;
+  res[4] = out + 25;
+  res[5] = out + 28;
+  res[6] = out + 29;
+  res[7] = out + 30;
+  if (panda_hic_tau(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 31; ++i) {
+    e = fabs(out[i] - selftest_out_hic_tau_[i]) / (1.0 + fabs(selftest_out_hic_tau_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_hic_tau_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_approach_tau_ + 0;
+  arg[1] = selftest_in_approach_tau_ + 7;
+  arg[2] = selftest_in_approach_tau_ + 14;
+  arg[3] = selftest_in_approach_tau_ + 21;
+  arg[4] = selftest_in_approach_tau_ + 28;
+  arg[5] = selftest_in_approach_tau_ + 35;
+  arg[6] = selftest_in_approach_tau_ + 42;
+  res[0] = out + 0;
+  if (panda_approach_tau(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 7; ++i) {
+    e = fabs(out[i] - selftest_out_approach_tau_[i]) / (1.0 + fabs(selftest_out_approach_tau_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_approach_tau_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_ft_wrench_ + 0;
+  arg[1] = selftest_in_ft_wrench_ + 7;
+  arg[2] = selftest_in_ft_wrench_ + 13;
+  res[0] = out + 0;
+  if (panda_ft_wrench(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 6; ++i) {
+    e = fabs(out[i] - selftest_out_ft_wrench_[i]) / (1.0 + fabs(selftest_out_ft_wrench_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_ft_wrench_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_ft_gravity_ + 0;
+  res[0] = out + 0;
+  res[1] = out + 9;
+  if (panda_ft_gravity(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 12; ++i) {
+    e = fabs(out[i] - selftest_out_ft_gravity_[i]) / (1.0 + fabs(selftest_out_ft_gravity_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_ft_gravity_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_forward_kinematics_ + 0;
+  res[0] = out + 0;
+  res[1] = out + 6;
+  if (panda_forward_kinematics(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 9; ++i) {
+    e = fabs(out[i] - selftest_out_forward_kinematics_[i]) / (1.0 + fabs(selftest_out_forward_kinematics_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_forward_kinematics_[i], sizeof(double)) != 0) exact = 0;
+  }
+  if (max_err) *max_err = err;
+  return err > 1e-09 ? 2u : exact ? 0u : 1u;
+}
+
 uint32_t panda_init(panda_controller *c, const panda_params *p, const double *tau_last) {
   state_t *s = ST(c);
   int i;
@@ -711,6 +810,10 @@ uint32_t panda_init(panda_controller *c, const panda_params *p, const double *ta
   }
   if (check_work() != 0) {
     s->d.status = s->d.latched = HICGEN_WORK_SIZE | HICGEN_NOT_INITIALIZED;
+    return s->d.status;
+  }
+  if (panda_law_selftest(NULL) > 1u) {
+    s->d.status = s->d.latched = HICGEN_LAW_SELFTEST | HICGEN_NOT_INITIALIZED;
     return s->d.status;
   }
   s->p = *p;
@@ -1212,6 +1315,7 @@ const char *panda_status_name(int bit) {
     case 10: return "F_DES_LIMIT";
     case 11: return "EULER_SINGULAR";
     case 12: return "NONFINITE_OUTPUT";
+    case 13: return "LAW_SELFTEST";
     case 16: return "DAMPED_FALLBACK";
     case 17: return "NULL_EULER_SINGULAR";
     case 18: return "TORQUE_SATURATED";
@@ -1228,5 +1332,5 @@ const char *panda_status_name(int bit) {
 
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
-uint32_t panda_abi_version(void) { return 3u; }
-const char *panda_build_id(void) { return "4ba899cedbd705820a8d953657c74f4b"; }
+uint32_t panda_abi_version(void) { return 4u; }
+const char *panda_build_id(void) { return "a038ed8edf3aa63512704f9abf5098eb"; }

@@ -3,7 +3,7 @@
 # source (the Python loader builds its library with the same); do not edit (run `make generate`).
 HICGEN_ROBOT       := ur5
 HICGEN_LIB         := hicgen_ur5
-HICGEN_ABI_VERSION := 3
+HICGEN_ABI_VERSION := 4
 HICGEN_NJ          := 6
 HICGEN_SOURCES     := ur5.c ur5_ftcal.c ur5_law.c
 HICGEN_HEADERS     := ur5.h ur5_ftcal.h ur5_law.h

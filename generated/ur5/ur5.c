@@ -65,7 +65,7 @@ typedef char assert_casadi_real_is_double_[(sizeof(casadi_real) == sizeof(double
 
 #define ST(c) ((state_t *)(void *)(c))
 
-static const uint32_t fault_reaction_[16] = { R_ZERO, R_ZERO, R_ZERO, R_BRAKE, R_BRAKE, R_BRAKE, R_HOLD, R_BRAKE, R_RETRACT, R_RETRACT, R_HOLD, R_BRAKE, R_BRAKE, R_NONE, R_NONE, R_NONE };
+static const uint32_t fault_reaction_[16] = { R_ZERO, R_ZERO, R_ZERO, R_BRAKE, R_BRAKE, R_BRAKE, R_HOLD, R_BRAKE, R_RETRACT, R_RETRACT, R_HOLD, R_BRAKE, R_BRAKE, R_ZERO, R_NONE, R_NONE };
 
 static int all_finite(const double *v, int n) {
   int i;
@@ -691,6 +691,105 @@ static void derive(state_t *s) {
                                         : 1.0;
 }
 
+/* The law's self-test: each law function on one set of inputs (hicgen/codegen/generate.py selftest_cases),
+ * its outputs against the .casadi graph's, computed at generation by casadi's VM, as exact doubles. */
+static const double selftest_in_hic_tau_[84] = { 0x1.0130362259640p-6, -0x1.50faae45e0de0p-3, 0x1.2f929e65c02e4p-2, 0x1.729dee313d5d2p-1, -0x1.3060310990a46p-1, -0x1.a298462749304p-2, 0x1.0ed876c6c51d6p+0, 0x1.c4fddc91a58b8p-1, 0x1.6e821dcd2fd34p-2, 0x1.7742805cf8942p-2, -0x1.814e5afbc39f3p-6, -0x1.6add948b08931p-2, -0x1.4bdf1a683273dp-2, -0x1.5a9ce9a0548adp-2, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.204fcdc430736p-1, 0x1.5f912851e8cf5p-3, 0x1.c262d3889a2aep-1, -0x1.db188eb3638fap-3, 0x1.14ef460772edep-1, -0x1.53694582cca8cp-6, -0x1.6cce41a2ca638p-1, 0x1.bc11edd09d9b5p-1, 0x1.39b5a7d58b70bp-2, 0x1.fb343d2d43166p-4, -0x1.643be2480dbb2p-4, -0x1.09462cec4ef01p-4, 0x1.a6a846740a7f5p-4, -0x1.ce6fa6d9295d1p-5, -0x1.2e9b1c10a88e9p-1, 0x1.778dc5991ff0ap-2, -0x1.36393459befa9p-1, -0x1.4717190597fc2p-1, 0x1.eed1e8a0aa0d3p-3, -0x1.12e712063a78fp-2, 0x1.02f3606136c26p-1, -0x1.5989182afbe41p-5, 0x1.444a0a9973553p-3, -0x1.a47313ab573fap-2, 0x1.7d99d967537b0p-3, -0x1.d508c5ada6ad4p-3, 0x1.4503904af983ap-3, 0x1.ec7e45d207411p-3, 0x1.b98d6ce50fbbep-2, 0x1.2519ab7aa8520p-1, -0x1.c01f5a23022bdp-2, -0x1.582253382aff0p-1, 0x1.6958abb0739d2p-2, 0x1.4d6bb5b48f4edp-2, -0x1.d6c18c6d66a5ep-3, -0x1.234e73471fa82p-3, -0x1.44e951c9d37abp-3, -0x1.27bd9deb879b2p+0, 0x1.344143753a4dep-2, -0x1.37c7591bf9f21p-7, 0x1.2c390b11ae335p-1, 0x1.b9d13bc6eef02p-5, -0x1.1499a1b8a2356p-1, 0x1.075d8bb1a3e72p-3, -0x1.0026ad1aea801p-3, 0x1.85036026a3e0fp-2, -0x1.da7652bfef2a0p-5, 0x1.441261d73b06ep-2, -0x1.83333dade0034p-4, -0x1.9657f6ea314f6p-3, 0x1.2b94bf4de3f7ep-10, -0x1.9a94833e73bfep-2, -0x1.a3917fe69a4a0p-1, 0x1.26fa9068b649dp-3, -0x1.8d4c95a78d6c1p-1, 0x1.0706529c1f720p+0, -0x1.7fada2db9995cp-1, 0x1.4e3e0eb0f8035p-1, 0x1.943d42f4f94dep-1, -0x1.649355d3e8772p-1, 0x1.277f1c59d0f83p+0, -0x1.da47520e117cfp-4, 0x1.9c0b894d7deb8p-7, 0x1.e1de7d33a0ae0p-2, 0x1.0c6f7a0b5ed8dp-20, 0x1.0624dd2f1a9fcp-10, 0x1.999999999999ap-5 };
+static const double selftest_out_hic_tau_[30] = { -0x1.29d9907bdc1f8p+1, -0x1.f0b6702d01ef8p+5, -0x1.0ae726985e399p+4, 0x1.765f3906c568bp-1, -0x1.e30125c1179fap-3, 0x1.ca10a67d6d90ep-2, 0x1.46c591bd3db38p-3, 0x1.225fcd3c59821p-2, 0x1.07e756aa74df1p-3, -0x1.46eaabe801061p+1, -0x1.46687affc4df7p-2, -0x1.0424157486f4ep+1, -0x1.14a0158f477a7p-2, 0x1.642e3998f3bfap-1, -0x1.3d0bdca56c3e8p-1, 0x1.33157a6a16bbap+0, -0x1.06b685b3cd64bp+0, -0x1.c2eaa28aaa161p-1, -0x1.fedbf46f09c78p-1, -0x1.9c05e1eac6c0ep-1, 0x1.f6ba79be4c332p-2, 0x1.063c538c127cap+0, -0x1.35c0f9ec4abe4p-1, -0x1.f7e0ab60c3c2ep-2, -0x1.4bdf1a683273dp-2, -0x1.5a9ce9a0548adp-2, 0x1.57b55288744b8p-3, 0x1.39a1ed52f07bbp-5, 0x1.e6354cd32d376p-1, 0x1.0000000000000p+0 };
+static const double selftest_in_approach_tau_[42] = { -0x1.a6def07cf063cp-2, -0x1.d5598be9d76fcp-2, -0x1.39335e582628ep-1, 0x1.0c1c2944fd400p-7, -0x1.32d8455b58ff2p-1, 0x1.479d6b5c600e0p-5, -0x1.a9d2f35394372p-4, 0x1.79433f2b4003ap-4, -0x1.9dc1318430c3ap-2, 0x1.039176ce98d07p-1, -0x1.64610a8ec05a4p-1, -0x1.1a0cd59120db4p-2, 0x1.0bd58381dc6a8p-1, -0x1.4c20e328a2e01p-2, -0x1.6b500eff5d740p-1, 0x1.8a535d3547941p-4, -0x1.ac6bc1128f95bp-1, -0x1.1bfcec18f1262p-3, -0x1.f3a895b63181bp-2, -0x1.63e8954ae5602p-2, 0x1.8f433f7101c3ep-3, 0x1.fb0f2a13a3c93p-2, 0x1.d578fd0acd041p-1, 0x1.b4c4299f1bb6fp-5, -0x1.3de8abf400f51p-4, -0x1.0d9cb235a5758p-1, -0x1.2954984bfdf57p+0, 0x1.2a9fd7829a9fep-1, -0x1.d65ebeb08fa57p-3, 0x1.77771bbb23ff9p-5, -0x1.ee7e8fd92cf64p-3, -0x1.6bf53fc186d50p-2, 0x1.1fb13854a72b4p-1, 0x1.d7b552fa76e1ep-1, 0x1.3c77254034e41p-5, 0x1.6a4d9aaf4d72ep-1, 0x1.30a0ed1132b16p-2, 0x1.c81c47f5c8330p-2, -0x1.54fb8470d70adp+0, 0x1.0892242158203p-2, 0x1.aad7ab95898cdp-6, -0x1.488c0e4f48606p-3 };
+static const double selftest_out_approach_tau_[6] = { -0x1.5fdfe0ff2838ap-1, -0x1.b393f8a0a7f7dp+5, -0x1.65c7b14ed2440p+3, -0x1.958ade35b3728p-1, 0x1.56bdd6a6f9eaep-2, -0x1.e3eb364be6c0fp-6 };
+static const double selftest_in_ft_wrench_[22] = { -0x1.82096284f1f2cp-1, -0x1.0c2e063785eb4p-2, -0x1.55361709a1c3ap-1, 0x1.0bfbd72d5d4fcp-1, -0x1.e27f9dc9c5f10p-4, 0x1.caa517fa16d24p-2, -0x1.00e52199e8bdfp-3, 0x1.28680da9e58f4p-1, -0x1.3c3c58fcc76dbp-2, -0x1.952f5c1fc85cap-2, 0x1.3b81d40e50590p-2, 0x1.f85d06aec22f8p-3, -0x1.d019973589797p-1, 0x1.8b5f8d3411276p-3, 0x1.1f143b846cd82p-5, -0x1.39fe6f85d8d55p-1, 0x1.75357e068440fp-1, -0x1.8af23c07184bfp-1, 0x1.c5c8ea80dca63p-6, 0x1.67eec1157e8fep-3, 0x1.cc748ad7a7d19p-2, 0x1.3d275a1186108p-3 };
+static const double selftest_out_ft_wrench_[6] = { -0x1.2142d8224c0fcp-1, 0x1.8a83fa3ae5d44p-1, 0x1.e45a2913c04e0p+2, 0x1.93bc1ac4a5eeep+1, -0x1.351c034f5f935p+2, 0x1.5f1d9168a074ep-3 };
+static const double selftest_in_ft_gravity_[6] = { -0x1.663fe04611030p-2, 0x1.c4a881d40173ap-1, -0x1.b705d57a96338p-3, -0x1.5bc1f876679e2p-1, 0x1.09ad3f7854cf0p-2, 0x1.58a96f83488aap-1 };
+static const double selftest_out_ft_gravity_[12] = { -0x1.4b192acc9a8d5p-1, 0x1.cc407f6c61919p-2, 0x1.3b87fd96a4329p-1, 0x1.02311e44a9991p-1, -0x1.6ac23609c11eep-2, 0x1.933717b76604dp-1, 0x1.250290559a1fap-1, 0x1.a3ddbbae559d4p-1, 0x1.3edd9343ceb8cp-9, -0x1.82eb8ef67be84p+2, -0x1.ee71513e032e4p+2, -0x1.87024443780d7p-6 };
+static const double selftest_in_forward_kinematics_[6] = { 0x1.1ffb942805966p-1, -0x1.5d45e95883d56p-1, 0x1.be51788bf4a08p-3, 0x1.39dc16455d5ecp-1, 0x1.ff3f3c0651488p-2, 0x1.1b9f293e182bcp-1 };
+static const double selftest_out_forward_kinematics_[9] = { -0x1.f895fcdcb74c0p-8, 0x1.4a2ac0c4bc24cp-1, 0x1.b34a3f3289661p-2, -0x1.90d8e05eb36ffp+1, -0x1.5d8cebc5d92afp-1, -0x1.7aad44009fe95p+0, 0x1.f81da80c8d22dp-2, 0x1.4a2ac0c4bc24cp-1, 0x1.b34a3f3289661p-2 };
+
+uint32_t ur5_law_selftest(double *max_err) {
+  const casadi_real *arg[19];
+  casadi_real *res[8];
+  casadi_int iw[1];
+  casadi_real w[198];
+  double out[30], err = 0.0, e;
+  int exact = 1, i;
+  arg[0] = selftest_in_hic_tau_ + 0;
+  arg[1] = selftest_in_hic_tau_ + 6;
+  arg[2] = selftest_in_hic_tau_ + 12;
+  arg[3] = selftest_in_hic_tau_ + 18;
+  arg[4] = selftest_in_hic_tau_ + 24;
+  arg[5] = selftest_in_hic_tau_ + 30;
+  arg[6] = selftest_in_hic_tau_ + 36;
+  arg[7] = selftest_in_hic_tau_ + 39;
+  arg[8] = selftest_in_hic_tau_ + 42;
+  arg[9] = selftest_in_hic_tau_ + 48;
+  arg[10] = selftest_in_hic_tau_ + 54;
+  arg[11] = selftest_in_hic_tau_ + 57;
+  arg[12] = selftest_in_hic_tau_ + 60;
+  arg[13] = selftest_in_hic_tau_ + 63;
+  arg[14] = selftest_in_hic_tau_ + 69;
+  arg[15] = selftest_in_hic_tau_ + 75;
+  arg[16] = selftest_in_hic_tau_ + 81;
+  arg[17] = selftest_in_hic_tau_ + 82;
+  arg[18] = selftest_in_hic_tau_ + 83;
+  res[0] = out + 0;
+  res[1] = out + 6;
+  res[2] = out + 12;
+  res[3] = out + 18;
+  res[4] = out + 24;
+  res[5] = out + 27;
+  res[6] = out + 28;
+  res[7] = out + 29;
+  if (ur5_hic_tau(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 30; ++i) {
+    e = fabs(out[i] - selftest_out_hic_tau_[i]) / (1.0 + fabs(selftest_out_hic_tau_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_hic_tau_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_approach_tau_ + 0;
+  arg[1] = selftest_in_approach_tau_ + 6;
+  arg[2] = selftest_in_approach_tau_ + 12;
+  arg[3] = selftest_in_approach_tau_ + 18;
+  arg[4] = selftest_in_approach_tau_ + 24;
+  arg[5] = selftest_in_approach_tau_ + 30;
+  arg[6] = selftest_in_approach_tau_ + 36;
+  res[0] = out + 0;
+  if (ur5_approach_tau(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 6; ++i) {
+    e = fabs(out[i] - selftest_out_approach_tau_[i]) / (1.0 + fabs(selftest_out_approach_tau_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_approach_tau_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_ft_wrench_ + 0;
+  arg[1] = selftest_in_ft_wrench_ + 6;
+  arg[2] = selftest_in_ft_wrench_ + 12;
+  res[0] = out + 0;
+  if (ur5_ft_wrench(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 6; ++i) {
+    e = fabs(out[i] - selftest_out_ft_wrench_[i]) / (1.0 + fabs(selftest_out_ft_wrench_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_ft_wrench_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_ft_gravity_ + 0;
+  res[0] = out + 0;
+  res[1] = out + 9;
+  if (ur5_ft_gravity(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 12; ++i) {
+    e = fabs(out[i] - selftest_out_ft_gravity_[i]) / (1.0 + fabs(selftest_out_ft_gravity_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_ft_gravity_[i], sizeof(double)) != 0) exact = 0;
+  }
+  arg[0] = selftest_in_forward_kinematics_ + 0;
+  res[0] = out + 0;
+  res[1] = out + 6;
+  if (ur5_forward_kinematics(arg, res, iw, w, 0) != 0) err = HUGE_VAL;
+  for (i = 0; i < 9; ++i) {
+    e = fabs(out[i] - selftest_out_forward_kinematics_[i]) / (1.0 + fabs(selftest_out_forward_kinematics_[i]));
+    if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
+    if (memcmp(&out[i], &selftest_out_forward_kinematics_[i], sizeof(double)) != 0) exact = 0;
+  }
+  if (max_err) *max_err = err;
+  return err > 1e-09 ? 2u : exact ? 0u : 1u;
+}
+
 uint32_t ur5_init(ur5_controller *c, const ur5_params *p, const double *tau_last) {
   state_t *s = ST(c);
   int i;
@@ -701,6 +800,10 @@ uint32_t ur5_init(ur5_controller *c, const ur5_params *p, const double *tau_last
   }
   if (check_work() != 0) {
     s->d.status = s->d.latched = HICGEN_WORK_SIZE | HICGEN_NOT_INITIALIZED;
+    return s->d.status;
+  }
+  if (ur5_law_selftest(NULL) > 1u) {
+    s->d.status = s->d.latched = HICGEN_LAW_SELFTEST | HICGEN_NOT_INITIALIZED;
     return s->d.status;
   }
   s->p = *p;
@@ -1202,6 +1305,7 @@ const char *ur5_status_name(int bit) {
     case 10: return "F_DES_LIMIT";
     case 11: return "EULER_SINGULAR";
     case 12: return "NONFINITE_OUTPUT";
+    case 13: return "LAW_SELFTEST";
     case 16: return "DAMPED_FALLBACK";
     case 17: return "NULL_EULER_SINGULAR";
     case 18: return "TORQUE_SATURATED";
@@ -1218,5 +1322,5 @@ const char *ur5_status_name(int bit) {
 
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
-uint32_t ur5_abi_version(void) { return 3u; }
-const char *ur5_build_id(void) { return "32eeaf313673e5bb2c7c7a238397d3f7"; }
+uint32_t ur5_abi_version(void) { return 4u; }
+const char *ur5_build_id(void) { return "9e64814642e6b2fb7a61446249e116bd"; }

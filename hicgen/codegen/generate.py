@@ -19,6 +19,7 @@ from pathlib import Path
 
 import casadi as ca
 import jinja2
+import numpy as np
 import pinocchio as pin
 
 from hicgen import __version__, runtime_spec
@@ -198,7 +199,9 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
             reactions=[dict(name=r, index=i, doc=runtime_spec.REACTION_DOC[r]) for i, r in enumerate(runtime_spec.REACTIONS)],
             fault_reactions=_fault_reactions(),
             functions=[f.name() for f in named.values()], fn={k: f.name() for k, f in named.items()},
+            selftest=selftest_cases(named), selftest_tol=_c(runtime_spec.SELFTEST_TOL),
         )
+        ctx["selftest_max_out"] = max(t["n_out"] for t in ctx["selftest"])
         ctx.update(install.context(P, __version__))  # clib: F/T calibration, build.mk, pkg-config, CMake
         for tpl, target in (("runtime.h.j2", f"{P}.h"), ("runtime.c.j2", f"{P}.c"), *install.templates(P)):
             (tmp / target).write_text(env.get_template(tpl).render(**ctx))
@@ -242,6 +245,35 @@ def _range(p: dict) -> str:
     lo, hi = min(p["lower"]), max(p["upper"])
     per = len(set(p["lower"])) > 1 or len(set(p["upper"])) > 1
     return f"{lo:g}, {hi:g}" + (" per element" if per else "")
+
+
+SELFTEST_FIXED = {"pivot_bound": 1e-6, "mu_fallback": 1e-3, "cos_min": 0.05}
+
+
+def selftest_cases(named: dict) -> list[dict]:
+    """The law's self-test data (<P>_law_selftest in the runtime): for each law function one set of inputs,
+    drawn from runtime_spec.SELFTEST_SEED (joint angles in [-1, 1] rad, everything else N(0, 0.5), the damping
+    and singularity bounds at typical values), and its outputs from the graph itself (casadi's VM, which the
+    generated C equals bit for bit: tests/test_vtrig.py), as exact C99 hex literals."""
+    rng = np.random.default_rng(runtime_spec.SELFTEST_SEED)
+    cases = []
+    for key, f in named.items():
+        for _ in range(100):
+            ins = [np.full(f.nnz_in(i), SELFTEST_FIXED[f.name_in(i)]) if f.name_in(i) in SELFTEST_FIXED
+                   else rng.uniform(-1.0, 1.0, f.nnz_in(i)) if f.name_in(i) == "q" else rng.normal(0.0, 0.5, f.nnz_in(i))
+                   for i in range(f.n_in())]
+            outs = f.call([ca.DM(f.sparsity_in(i), ins[i]) for i in range(f.n_in())])
+            outs = [np.array(o.nonzeros(), dtype=float) for o in outs]
+            if all(np.all(np.isfinite(o)) for o in outs):
+                break
+        else:
+            raise RuntimeError(f"selftest: {f.name()} gave a non-finite output on 100 input draws")
+        cases.append(dict(name=key, c_name=f.name(), inputs=[float(v).hex() for x in ins for v in x],
+                          outputs=[float(v).hex() for o in outs for v in o],
+                          arg_offsets=list(np.cumsum([0] + [len(x) for x in ins[:-1]]).astype(int)),
+                          res_offsets=list(np.cumsum([0] + [len(o) for o in outs[:-1]]).astype(int)),
+                          n_out=sum(len(o) for o in outs)))
+    return cases
 
 
 def _fault_reactions() -> list[str]:

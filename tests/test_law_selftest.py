@@ -1,0 +1,91 @@
+"""The law's self-test (<P>_law_selftest, run by <P>_init): the library's law on built-in inputs against the
+outputs of the verified .casadi graph, computed at generation. Exact for the library's own builds; within the
+tolerance, and reported as not exact, for a build that rounds differently (FMA); refused at init for a law
+object that is not the verified one."""
+
+import ctypes as ct
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from conftest import cpu_has_v3
+from hicgen import runtime_spec
+from hicgen.codegen.generate import selftest_cases
+from hicgen.controller import Controller, ProvenanceError
+
+
+@pytest.mark.parametrize("opt", [None, ("-O2", "-DHICGEN_NO_CPU_CLONES"), ("-O2", "-DHICGEN_SCALAR_TRIG"), ("-O0",)],
+                         ids=["default", "generic", "scalar_trig", "O0"])
+def test_the_librarys_builds_pass_the_selftest_bit_for_bit(shipped, opt):
+    robot, ctrl = shipped
+    c = ctrl if opt is None else Controller(ctrl.gen_dir, opt=opt)
+    assert c.law_selftest() == (0, 0.0)
+    assert c.runtime().status == 0
+
+
+def test_the_selftest_data_is_the_graphs_own_and_covers_every_function(shipped):
+    """The expected outputs embedded in the runtime are the .casadi graph's on the embedded inputs."""
+    robot, ctrl = shipped
+    src = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}.c").read_text()
+    graph = Controller(ctrl.gen_dir, backend="casadi")
+    for name, spec in ctrl.manifest["functions"].items():
+        ins = [float.fromhex(x) for x in re.search(rf"selftest_in_{name}_\[\d+\] = {{ ([^}}]*) }}", src).group(1).split(", ")]
+        outs = [float.fromhex(x) for x in re.search(rf"selftest_out_{name}_\[\d+\] = {{ ([^}}]*) }}", src).group(1).split(", ")]
+        kw, at = {}, 0
+        for i in spec["inputs"]:
+            n = i["rows"] * i["cols"]
+            kw[i["name"]], at = np.array(ins[at:at + n]), at + n
+        assert at == len(ins)
+        got = graph.law.call(name, **kw)
+        flat = np.concatenate([np.asarray(got[o["name"]], dtype=float).ravel(order="F") for o in spec["outputs"]])
+        assert flat.tobytes() == np.array(outs).tobytes(), name
+        assert np.all(np.isfinite(outs)) and np.ptp(outs) > 0
+
+
+@pytest.mark.skipif(not cpu_has_v3(), reason="an FMA build needs a CPU with FMA to run")
+def test_an_fma_build_is_within_the_tolerance_and_reported_as_not_exact(shipped):
+    """-ffp-contract=fast with FMA: the same law to ~1e-15, not its bits; init accepts it."""
+    robot, ctrl = shipped
+    c = Controller(ctrl.gen_dir, opt=("-O2", "-march=x86-64-v3", "-ffp-contract=fast"))
+    code, err = c.law_selftest()
+    assert code == 1 and 0.0 < err < 1e-13, (code, err)
+    assert c.runtime().status == 0
+
+
+def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monkeypatch):
+    """One constant of hic_tau's body changed (a link parameter off in its 4th digit): the provenance check
+    of the Python loader would refuse the folder; a C program linking such a law object would not. The
+    runtime's own check does: init returns LAW_SELFTEST | NOT_INITIALIZED, and the loader says why."""
+    robot, ctrl = shipped
+    P = ctrl.manifest["prefix"]
+    gen = tmp_path / "gen"
+    shutil.copytree(ctrl.gen_dir, gen)
+    law = gen / f"{P}_law.c"
+    src = law.read_text()
+    core = src.index("HICGEN_INLINE int casadi_f", src.index("#define HICGEN_CPU_CLONES"))
+    m = re.compile(r"(?<![\w.])0\.(\d{4,})\b").search(src, src.index("{", core))
+    digits = m.group(1)
+    changed = str((int(digits[3]) + 5) % 10)
+    law.write_text(src[:m.start(1)] + digits[:3] + changed + digits[4:] + src[m.end(1):])
+    monkeypatch.setattr(Controller, "_check_files", lambda self: None)
+    bad = Controller(gen, check_sources=False)
+    code, err = bad.law_selftest()
+    assert code == 2 and err > runtime_spec.SELFTEST_TOL, (code, err)
+    with pytest.raises(ProvenanceError, match="self-test"):
+        bad.runtime()
+    buf = (ct.c_char * ctrl.manifest["controller_size"])()
+    params = bad._structs[0]()
+    ct.memmove(ct.byref(params), ct.byref(ctrl.runtime()._p), ct.sizeof(params))
+    status = bad._runtime_functions["init"](buf, ct.byref(params), None)
+    bits = bad.status_bits
+    assert status == (1 << bits["LAW_SELFTEST"]) | (1 << bits["NOT_INITIALIZED"])
+
+
+def test_selftest_cases_are_reproducible(robot, primitives_dir):
+    """The same inputs give the same embedded data (generated files are byte-identical)."""
+    from hicgen.symbolic.derivation import Derivation
+
+    named = Derivation(robot, primitives_dir, prefix=f"{robot.cfg.name}_").functions()
+    assert selftest_cases(named) == selftest_cases(named)
