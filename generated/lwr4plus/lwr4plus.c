@@ -1341,4 +1341,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "ddfd2cd26dd115a32309215aa87d07be"; }
+const char *lwr4plus_build_id(void) { return "47c5bb5f2cf12022007c3e87a2352f49"; }

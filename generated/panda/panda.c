@@ -1333,4 +1333,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 4u; }
-const char *panda_build_id(void) { return "a038ed8edf3aa63512704f9abf5098eb"; }
+const char *panda_build_id(void) { return "64945e69d0a7b8a7e880e9138099231f"; }

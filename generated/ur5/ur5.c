@@ -1323,4 +1323,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 4u; }
-const char *ur5_build_id(void) { return "9e64814642e6b2fb7a61446249e116bd"; }
+const char *ur5_build_id(void) { return "b4da1a4dce6fd602773b7246a467ab84"; }

@@ -166,7 +166,7 @@ def body(f: ca.Function, reorder: bool | None = None) -> list[str]:
 
     def take() -> str:
         nonlocal slots
-        if free and not __import__("os").environ.get("HICGEN_SSA"):
+        if free:
             free.sort(reverse=True)
             return f"a{free.pop()}"
         slots += 1
