@@ -469,10 +469,10 @@ def noftz_copy(gen: Path, dest: Path) -> Path:
     shutil.copytree(gen, dest)
     src = dest / f"{json.loads((gen / 'manifest.json').read_text())['prefix']}.c"
     text = src.read_text()
-    old = "_mm_setcsr(mxcsr_saved_ | 0x8040u)"
+    old = "_mm_setcsr((mxcsr_saved_ | 0x8040u) & ~0x6000u)"
     if old not in text:
         raise RuntimeError(f"{src}: FPU_ENTER not found (runtime template changed); update bench/run.py noftz_copy")
-    src.write_text(text.replace(old, "(void)mxcsr_saved_"))
+    src.write_text(text.replace(old, "_mm_setcsr(mxcsr_saved_ & ~0x6000u)"))  # round to nearest, no FTZ/DAZ
     return dest
 
 

@@ -89,3 +89,66 @@ def test_selftest_cases_are_reproducible(robot, primitives_dir):
 
     named = Derivation(robot, primitives_dir, prefix=f"{robot.cfg.name}_").functions()
     assert selftest_cases(named) == selftest_cases(named)
+
+
+def _rounding():
+    """(fegetround, fesetround, FE_TOWARDZERO) of the C library (x86-64 glibc), or None."""
+    import ctypes.util
+    import platform
+
+    if platform.machine() != "x86_64" or platform.libc_ver()[0] != "glibc":
+        return None
+    libm = ct.CDLL(ctypes.util.find_library("m"))
+    libm.fegetround.restype = ct.c_int
+    libm.fesetround.argtypes = [ct.c_int]
+    return libm.fegetround, libm.fesetround, 0xC00
+
+
+@pytest.mark.parametrize("opt", [None, ("-O2", "-DHICGEN_FENV_FPU")], ids=["mxcsr", "fenv"])
+def test_steps_and_selftest_round_to_nearest_whatever_the_callers_mode(shipped, opt):
+    """The law's exact roundings (the 1.5 * 2^52 shift of its sin and cos) assume round to nearest. A caller's
+    thread that rounds toward zero gets other bits from the bare law functions; the runtime's steps and the
+    self-test set round to nearest for their duration (MXCSR on x86, fenv elsewhere) and give the same bits."""
+    fe = _rounding()
+    if fe is None:
+        pytest.skip("needs glibc's fesetround on x86-64")
+    get, set_, toward_zero = fe
+    robot, ctrl = shipped
+    c = ctrl if opt is None else Controller(ctrl.gen_dir, opt=opt)
+    nearest = get()
+    q0 = 0.5 * (np.asarray(robot.q_lower) + np.asarray(robot.q_upper)) + 0.2
+    x_des = np.asarray(c.law.call("forward_kinematics", q=q0)["x"], dtype=float).ravel()
+    qs = [q0 + 0.01 * np.sin(0.05 * k + np.arange(robot.n)) for k in range(40)]
+    w = np.zeros(6)
+
+    def run(mode):
+        rt = c.runtime()
+        out = []
+        for q in qs:
+            set_(mode)
+            try:
+                tau, st = rt.step_hic(q, w, x_des, F_des=[0.0, 0.0, -5.0], s=[0.0, 0.0, 1.0])
+            finally:
+                set_(nearest)
+            out.append(tau)
+        return np.array(out)
+
+    a, b = run(nearest), run(toward_zero)
+    assert a.tobytes() == b.tobytes()
+    set_(toward_zero)
+    try:
+        code = c.law_selftest()
+        bare = c.law.call("hic_tau", **_hic_inputs(c, q0, x_des))
+    finally:
+        set_(nearest)
+    assert code == (0, 0.0)
+    ref = c.law.call("hic_tau", **_hic_inputs(c, q0, x_des))
+    assert np.asarray(bare["tau"]).tobytes() != np.asarray(ref["tau"]).tobytes()  # the mode matters to the law
+
+
+def _hic_inputs(c, q0, x_des):
+    rng = np.random.default_rng(3)
+    spec = c.manifest["functions"]["hic_tau"]
+    kw = {i["name"]: rng.normal(0.0, 0.5, i["rows"] * i["cols"]) for i in spec["inputs"]}
+    kw.update(q=q0 + 0.3, pivot_bound=np.array([1e-6]), mu_fallback=np.array([1e-3]), cos_min=np.array([0.05]))
+    return kw

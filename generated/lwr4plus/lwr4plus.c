@@ -13,15 +13,19 @@
 #include <math.h>
 #include <string.h>
 
-#if defined(__SSE__) || defined(__x86_64__) || defined(_M_X64)
+#if (defined(__SSE__) || defined(__x86_64__) || defined(_M_X64)) && !defined(HICGEN_FENV_FPU)
 #include <xmmintrin.h>
-/* FTZ (bit 15) and DAZ (bit 6) of MXCSR: denormal inputs read as 0 and results flush to 0, so a
- * resting arm or a denormal sample cannot make a step slower. Restored on exit. */
-#define FPU_ENTER const unsigned int mxcsr_saved_ = _mm_getcsr(); _mm_setcsr(mxcsr_saved_ | 0x8040u)
+/* MXCSR for a step and the self-test: FTZ (bit 15) and DAZ (bit 6) set, so denormal inputs read as 0 and
+ * results flush to 0 (a resting arm or a denormal sample cannot make a step slower), and the rounding
+ * control (bits 13-14) cleared: round to nearest, which the law's exact roundings assume (the 1.5 * 2^52
+ * shift of its sin and cos), whatever the caller's thread uses. Restored on exit. */
+#define FPU_ENTER const unsigned int mxcsr_saved_ = _mm_getcsr(); _mm_setcsr((mxcsr_saved_ | 0x8040u) & ~0x6000u)
 #define FPU_EXIT _mm_setcsr(mxcsr_saved_)
 #else
-#define FPU_ENTER do { } while (0)
-#define FPU_EXIT do { } while (0)
+#include <fenv.h>
+/* Elsewhere (and with -DHICGEN_FENV_FPU): round to nearest for a step, restored on exit; no FTZ/DAZ. */
+#define FPU_ENTER const int round_saved_ = fegetround(); if (round_saved_ != FE_TONEAREST) fesetround(FE_TONEAREST)
+#define FPU_EXIT if (round_saved_ != FE_TONEAREST) fesetround(round_saved_)
 #endif
 
 #define NJ 7
@@ -725,6 +729,7 @@ uint32_t lwr4plus_law_selftest(double *max_err) {
   casadi_real w[198];
   double out[31], err = 0.0, e;
   int exact = 1, i;
+  FPU_ENTER;  /* the law as the steps run it */
   arg[0] = selftest_in_hic_tau_ + 0;
   arg[1] = selftest_in_hic_tau_ + 7;
   arg[2] = selftest_in_hic_tau_ + 14;
@@ -802,6 +807,7 @@ uint32_t lwr4plus_law_selftest(double *max_err) {
     if (!(e <= err)) err = isnan(e) ? HUGE_VAL : e;
     if (memcmp(&out[i], &selftest_out_forward_kinematics_[i], sizeof(double)) != 0) exact = 0;
   }
+  FPU_EXIT;
   if (max_err) *max_err = err;
   return err > 1e-09 ? 2u : exact ? 0u : 1u;
 }
@@ -1341,4 +1347,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "47c5bb5f2cf12022007c3e87a2352f49"; }
+const char *lwr4plus_build_id(void) { return "8637490190fc046b7a5a146f983effd8"; }
