@@ -152,3 +152,18 @@ def _hic_inputs(c, q0, x_des):
     kw = {i["name"]: rng.normal(0.0, 0.5, i["rows"] * i["cols"]) for i in spec["inputs"]}
     kw.update(q=q0 + 0.3, pivot_bound=np.array([1e-6]), mu_fallback=np.array([1e-3]), cos_min=np.array([0.05]))
     return kw
+
+
+def test_a_clang_build_passes_the_selftest_bit_for_bit(shipped):
+    """docs/runtime.md's claim for clang: its build of the same sources is exact too."""
+    if shutil.which("clang") is None:
+        pytest.skip("clang is not installed (CI installs it)")
+    from hicgen.codegen.build import build_library
+
+    robot, ctrl = shipped
+    P = ctrl.manifest["prefix"]
+    so = build_library(ctrl.gen_dir, f"hicgen_{P}", cc="clang", log=lambda m: None)
+    f = getattr(ct.CDLL(str(so)), f"{P}_law_selftest")
+    f.restype = ct.c_uint32
+    err = ct.c_double(-1.0)
+    assert f(ct.byref(err)) == 0 and err.value == 0.0
