@@ -54,10 +54,12 @@ def test_an_fma_build_is_within_the_tolerance_and_reported_as_not_exact(shipped)
     assert c.runtime().status == 0
 
 
-def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monkeypatch):
-    """One constant of hic_tau's body changed (a link parameter off in its 4th digit): the provenance check
-    of the Python loader would refuse the folder; a C program linking such a law object would not. The
-    runtime's own check does: init returns LAW_SELFTEST | NOT_INITIALIZED, and the loader says why."""
+@pytest.mark.parametrize("edit", ["digit", "infinite"])
+def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monkeypatch, edit):
+    """One constant of hic_tau's body changed (a link parameter off in its 4th digit, or made infinite: the
+    outputs non-finite): the provenance check of the Python loader would refuse the folder; a C program
+    linking such a law object would not. The runtime's own check does: init returns LAW_SELFTEST |
+    NOT_INITIALIZED, a step then gives zero torque, and the loader says why."""
     robot, ctrl = shipped
     P = ctrl.manifest["prefix"]
     gen = tmp_path / "gen"
@@ -67,12 +69,16 @@ def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monke
     core = src.index("HICGEN_INLINE int casadi_f", src.index("#define HICGEN_CPU_CLONES"))
     m = re.compile(r"(?<![\w.])0\.(\d{4,})\b").search(src, src.index("{", core))
     digits = m.group(1)
-    changed = str((int(digits[3]) + 5) % 10)
-    law.write_text(src[:m.start(1)] + digits[:3] + changed + digits[4:] + src[m.end(1):])
+    if edit == "digit":
+        law.write_text(src[:m.start(1)] + digits[:3] + str((int(digits[3]) + 5) % 10) + digits[4:] + src[m.end(1):])
+    else:
+        law.write_text(src[:m.start()] + "(1e308*1e308)" + src[m.end():])
     monkeypatch.setattr(Controller, "_check_files", lambda self: None)
     bad = Controller(gen, check_sources=False)
     code, err = bad.law_selftest()
     assert code == 2 and err > runtime_spec.SELFTEST_TOL, (code, err)
+    if edit == "infinite":
+        assert err == np.inf
     with pytest.raises(ProvenanceError, match="self-test"):
         bad.runtime()
     buf = (ct.c_char * ctrl.manifest["controller_size"])()
@@ -81,6 +87,12 @@ def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monke
     status = bad._runtime_functions["init"](buf, ct.byref(params), None)
     bits = bad.status_bits
     assert status == (1 << bits["LAW_SELFTEST"]) | (1 << bits["NOT_INITIALIZED"])
+    q, w, tau = np.full(robot.n, 0.3), np.zeros(6), np.full(robot.n, 7.0)
+    ref = bad._structs[1]()
+    dp = ct.POINTER(ct.c_double)
+    st = bad._runtime_functions["step_hic"](buf, q.ctypes.data_as(dp), w.ctypes.data_as(dp), ct.byref(ref),
+                                            tau.ctypes.data_as(dp))
+    assert st & (1 << bits["NOT_INITIALIZED"]) and np.all(tau == 0.0)
 
 
 def test_selftest_cases_are_reproducible(robot, primitives_dir):

@@ -265,7 +265,7 @@ def test_wrap_on_any_number_of_joints_equals_the_graph(tmp_path, n):
     core, hoisted = el.lower(raw, hoist=True, keep_atan2=True)
     from hicgen.codegen import emit
 
-    assert emit.has_atan2(core) == (n > 0)
+    assert bool(emit.graph(core)[2]) == (n > 0)
     assert hoisted == [(0, k) for k in range(n)]
     cg = ca.CodeGenerator("g_law.c", {"with_header": True, "casadi_int": "long long int"})
     cg.add(full)

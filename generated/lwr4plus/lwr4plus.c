@@ -1347,4 +1347,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "8637490190fc046b7a5a146f983effd8"; }
+const char *lwr4plus_build_id(void) { return "a4b6cc07f535827410b09f72470f4a2d"; }

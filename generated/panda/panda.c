@@ -1339,4 +1339,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 4u; }
-const char *panda_build_id(void) { return "f55b79a83bd8053c2a85ba993b500426"; }
+const char *panda_build_id(void) { return "fe742731c9f448465aa0cac49e017edc"; }

@@ -1329,4 +1329,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 4u; }
-const char *ur5_build_id(void) { return "99442b69cfd3885a1afa4dc91655dc0e"; }
+const char *ur5_build_id(void) { return "ae2065e12aa299fcacbd99d2b55a2a9a"; }

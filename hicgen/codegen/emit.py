@@ -94,10 +94,6 @@ def schedule(ks, ins, deps) -> list[int]:
     return out
 
 
-def has_atan2(f: ca.Function) -> bool:
-    return any(f.instruction_id(k) == ca.OP_ATAN2 for k in range(f.n_instructions()))
-
-
 def graph(f: ca.Function):
     """(ins, deps, atan2) of f's SX algorithm: each instruction's (op, inputs, outputs), the instructions whose
     values it reads, and the atan2 instructions (refused when one depends on another)."""
