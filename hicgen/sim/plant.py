@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from hicgen.config import ConfigError, RobotConfig
-from hicgen.sim import twin
+from hicgen.sim import cplant, twin
 from hicgen.sim.sensor import FTSensor, SensorParams
 
 
@@ -174,6 +174,11 @@ class TwinPlant:
         self._truth_views = ((d.qpos[self._qs],) if isinstance(self._qs, slice) else ()) + (
             d.xpos[self.e_body], d.xmat[self.e_body], *(d.xpos[bid] for bid in self.bodies.values()))
         self._ids = twin._ids(self.model)
+        # the physics steps and the truth's head in C (hicgen/sim/cplant.c, the same bits as the Python below)
+        # where it applies: a table whose axes are the world's; HICGEN_PLANT=python: the Python throughout
+        self._c = cplant.CPlant(self.model, d, self._ids, self.obj, self.ws_R_b, self.b_p_ws) \
+            if cplant.enabled() and self._ids.table_axes_world else None
+        self.c_truth = self._c is not None
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
         self.k = 0
@@ -204,7 +209,10 @@ class TwinPlant:
     def step(self) -> None:
         # the first physics step reuses the table's normal force of the truth taken at this state, if any
         normal, self._table_normal = self._table_normal, None
-        twin.physics_steps(self.model, self.data, self.decimation, normal, self._ids)
+        if self._c is not None:
+            self._c.physics_steps(self.decimation, normal)
+        else:
+            twin.physics_steps(self.model, self.data, self.decimation, normal, self._ids)
         self.k += 1
         self.t = self.k * self.control_dt
 
@@ -226,6 +234,12 @@ class TwinPlant:
         ho, ht, ot, lt, ws_ho, ws_ht, self._table_normal = twin.contact_sums(self.model, self.data, self._ids)
         head = (self.t, ho, ht, ot, lt) + ws_ho + ws_ht + self._object_ws_tuple(*self._obj_views)
         return head, self._truth_views if isinstance(self._qs, slice) else (self._qpos[self._qs], *self._truth_views)
+
+    def write_truth_head(self, address: int) -> tuple:
+        """truth_parts() with its computed head written by the C (c_truth: hicgen/sim/cplant.c) to the
+        TRUTH_SCALARS float64s at address (a log row's); returns the MjData views that follow it."""
+        self._table_normal = self._c.truth_head(self.t, address)
+        return self._truth_views if isinstance(self._qs, slice) else (self._qpos[self._qs], *self._truth_views)
 
     def write_truth(self, out: np.ndarray) -> None:
         """flatten_truth(self.truth(), ...) without building the Truth, from truth_parts();

@@ -118,7 +118,9 @@ class Runner:
         read, apply, advance = plant.read, plant.apply, plant.step
         d = step.diag
         ws_F, x = d.ws_F, d.x  # live views of the diagnostics (refreshed by step.read)
-        if hasattr(plant, "truth_parts"):  # the plant gives its truth as the log row takes it (no Truth per tick)
+        if getattr(plant, "c_truth", False):  # the truth's head written by C into the row (hicgen/sim/cplant.c)
+            rec, truth = log.record_plant_c, None
+        elif hasattr(plant, "truth_parts"):  # the plant gives its truth as the log row takes it (no Truth per tick)
             rec, truth = log.record_plant, None
         else:
             rec, truth = log.record, plant.truth

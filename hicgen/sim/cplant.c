@@ -1,0 +1,137 @@
+/* cplant.c -- the twin's per-tick plumbing in C: the physics steps with the object-table friction, and the
+   truth's computed head (the contact sums and the object's ws pose). Built by hicgen/sim/cplant.py against
+   the MuJoCo of the `mujoco` wheel (its headers, its libmujoco), called by hicgen.sim.plant.TwinPlant.
+
+   Each function is the Python of hicgen/sim/twin.py (physics_steps, table_normal_force, contact_sums) and
+   TwinPlant._object_ws_tuple, operation for operation and in the same order, so both give the same bits:
+   tests/test_plant_fast_path.py runs both on the same states. What it is for: the demo loop spends more time
+   in those few lines of Python (a loop over the contacts, tuples of floats) than in mj_step.
+
+   Python's max(0.0, x) is x > 0.0 ? x : 0.0 (NaN and -0.0 give 0.0), and max over the per-link sums keeps
+   the first of equal values: both are written that way here. */
+#include <math.h>
+#include <mujoco/mujoco.h>
+
+/* what the functions read besides the model and the data: hicgen/sim/cplant.py fills it from twin._Ids */
+typedef struct {
+  int ngeom;
+  int obj_body;          /* the object's body (its mass: the weight on the table) */
+  int obj_dof;           /* first of the object's x, y, yaw dofs (their frictionloss) */
+  int efc_direct;        /* 1: contact forces read from efc_force (elliptic cones, condim 3 everywhere) */
+  double mu, r_yaw, g_n; /* the table friction coefficient, its yaw radius, gravity along -z_table */
+  const signed char* kind;   /* [g1 * ngeom + g2]: 0 none, +-1 pad on the object, +-2 pad on the table, 3 link */
+  const int* link;           /* [g1 * ngeom + g2]: the link's body id where kind is 3 */
+  const double* ws_R_b;      /* 3x3 row-major: ws axes from base axes */
+  const double* b_p_ws;      /* the ws origin in the base */
+} hicgen_cplant_ids;
+
+/* fn, f1, f2 of contact i in its frame (twin._frame_forces) */
+static void frame_force(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, int i, double f[3]) {
+  if (ids->efc_direct) {
+    int a = d->contact[i].efc_address;
+    if (a < 0) {  /* not in the constraint set (in the margin's gap): no force */
+      f[0] = f[1] = f[2] = 0.0;
+      return;
+    }
+    f[0] = d->efc_force[a];
+    f[1] = d->efc_force[a + 1];
+    f[2] = d->efc_force[a + 2];
+  } else {
+    mjtNum f6[6];
+    mj_contactForce(m, d, i, f6);
+    f[0] = f6[0];
+    f[1] = f6[1];
+    f[2] = f6[2];
+  }
+}
+
+static int kind_of(const hicgen_cplant_ids* ids, const mjContact* c) {
+  int g1 = c->geom[0], g2 = c->geom[1];
+  if (g1 < 0 || g2 < 0 || g1 >= ids->ngeom || g2 >= ids->ngeom) return 0;  /* a flex contact: not a geom pair */
+  return ids->kind[g1 * ids->ngeom + g2];
+}
+
+/* N on the table under the object: m g + the pad-object normal forces (twin.table_normal_force) */
+double hicgen_table_normal(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids) {
+  double n = m->body_mass[ids->obj_body] * ids->g_n, s = 0.0, f[3];
+  int i, any = 0;
+  for (i = 0; i < d->ncon; i++) {
+    int k = kind_of(ids, &d->contact[i]);
+    if (k == 1 || k == -1) {
+      frame_force(m, d, ids, i, f);
+      s = s + f[0];  /* sum() from 0: 0 + f0 + f1 ... */
+      any = 1;
+    }
+  }
+  return any ? n + s : n;
+}
+
+/* n physics steps, the table friction of each set from the normal force of the state before it; the first
+   uses table_normal when have_normal (twin.physics_steps) */
+void hicgen_physics_steps(const mjModel* m, mjData* d, int n, int have_normal, double table_normal,
+                          const hicgen_cplant_ids* ids) {
+  mjtNum* fl = m->dof_frictionloss;  /* the model's: the friction is a property of the plant's model copy */
+  int a = ids->obj_dof, k;
+  for (k = 0; k < n; k++) {
+    double normal = (k == 0 && have_normal) ? table_normal : hicgen_table_normal(m, d, ids);
+    double f = ids->mu * (normal > 0.0 ? normal : 0.0);
+    fl[a] = fl[a + 1] = f;
+    fl[a + 2] = f * ids->r_yaw;
+    mj_step(m, d);
+  }
+}
+
+/* out[0..15): t, the contact normal forces (hand-object, hand-table, object-table, the largest link-table),
+   the hand's forces on the object and on the table in ws axes, the object's ws position and yaw
+   (plant.truth_columns' head); returns the table normal (twin.contact_sums for a table whose axes are the
+   world's, TwinPlant._object_ws_tuple) */
+double hicgen_truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, double t, double* out) {
+  double weight = m->body_mass[ids->obj_body] * ids->g_n;
+  double hand_object = 0.0, hand_table = 0.0, f_ho[3] = {0.0, 0.0, 0.0}, f_ht[3] = {0.0, 0.0, 0.0};
+  double link_max = 0.0, link_sum[64], f[3];
+  int link_body[64], n_links = 0, i, j;
+  const double *R = ids->ws_R_b, *b_p = ids->b_p_ws, *p = d->xpos + 3 * ids->obj_body, *x = d->xmat + 9 * ids->obj_body;
+  for (i = 0; i < d->ncon; i++) {
+    const mjContact* c = &d->contact[i];
+    int k = kind_of(ids, c);
+    if (!k) continue;
+    frame_force(m, d, ids, i, f);
+    if (k == 3) {  /* a link capsule on the table: its normal forces summed per link, in first-seen order */
+      int body = ids->link[c->geom[0] * ids->ngeom + c->geom[1]];
+      for (j = 0; j < n_links && link_body[j] != body; j++) {}
+      if (j == n_links) {
+        if (n_links == 64) continue;  /* more links than any arm: not reached (cplant.py checks nbody) */
+        link_body[n_links] = body;
+        link_sum[n_links++] = 0.0;
+      }
+      link_sum[j] = link_sum[j] + f[0];
+    } else {
+      double sign = (k == 1 || k == 2) ? 1.0 : -1.0, *acc = (k == 1 || k == -1) ? f_ho : f_ht;
+      const mjtNum* fr = c->frame;  /* n, t, u */
+      if (k == 1 || k == -1) hand_object += f[0]; else hand_table += f[0];
+      acc[0] += sign * (f[0] * fr[0] + f[1] * fr[3] + f[2] * fr[6]);
+      acc[1] += sign * (f[0] * fr[1] + f[1] * fr[4] + f[2] * fr[7]);
+      acc[2] += sign * (f[0] * fr[2] + f[1] * fr[5] + f[2] * fr[8]);
+    }
+  }
+  for (j = 0; j < n_links; j++)
+    if (j == 0 || link_sum[j] > link_max) link_max = link_sum[j];
+  out[0] = t;
+  out[1] = hand_object > 0.0 ? hand_object : 0.0;
+  out[2] = hand_table > 0.0 ? hand_table : 0.0;
+  out[3] = weight - f_ho[2] > 0.0 ? weight - f_ho[2] : 0.0;
+  out[4] = link_max;
+  for (j = 0; j < 3; j++) {
+    out[5 + j] = f_ho[j];
+    out[8 + j] = f_ht[j];
+  }
+  {
+    double px = p[0] - b_p[0], py = p[1] - b_p[1], pz = p[2] - b_p[2];
+    double cx = R[0] * x[0] + R[1] * x[3] + R[2] * x[6], cy = R[3] * x[0] + R[4] * x[3] + R[5] * x[6];
+    out[11] = R[0] * px + R[1] * py + R[2] * pz;
+    out[12] = R[3] * px + R[4] * py + R[5] * pz;
+    out[13] = R[6] * px + R[7] * py + R[8] * pz;
+    out[14] = atan2(cy, cx);
+  }
+  return weight + hand_object;
+}

@@ -1,0 +1,206 @@
+"""The twin's C plumbing (hicgen/sim/cplant.c) gives the bits of the Python it replaces (hicgen/sim/twin.py):
+the truth's head and the table normal on every contact class (the pad on the object, the pad on the table, link
+capsules on the table, either geom order, no contact), both ways of reading contact forces (efc_force and
+mj_contactForce), the physics steps, and a whole pressing run's log rows and states; the path is chosen by
+HICGEN_PLANT and the library is content-addressed."""
+
+import copy
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from conftest import GEN
+from hicgen import load_controller
+from hicgen.sim import cplant, twin
+from hicgen.sim.plant import TRUTH_SCALARS, PlantParams, TwinPlant
+from hicgen.tasks.geometry import scene_of_geometry
+from hicgen.tasks.runlog import RunLog
+from hicgen.tasks.stepper import Stepper
+
+
+def _plant(cfg, monkeypatch=None, path="c"):
+    if monkeypatch is not None:
+        monkeypatch.setenv("HICGEN_PLANT", path)
+    return TwinPlant(cfg, PlantParams(scene=scene_of_geometry(cfg.task.geometry)))
+
+
+def _python_head(plant, ids):
+    """The head as the Python path computes it (TwinPlant.truth_parts with the given ids)."""
+    ho, ht, ot, lt, ws_ho, ws_ht, normal = twin.contact_sums(plant.model, plant.data, ids)
+    return np.array((plant.t, ho, ht, ot, lt) + ws_ho + ws_ht + plant._object_ws_tuple(*plant._obj_views)), normal
+
+
+def _c_head(c):
+    out = np.full(TRUTH_SCALARS, np.nan)
+    normal = c.truth_head(0.0, out.ctypes.data)
+    return out, normal
+
+
+def _scramble(data, rng):
+    """Random contact frames and constraint forces (negative ones too) in place: both paths read these arrays,
+    and the scene's own frames are axis-aligned (a sum of products in another order would give the same bits)."""
+    data.contact.frame[:] = rng.normal(size=data.contact.frame.shape)
+    data.efc_force[:] = rng.normal(0.0, 5.0, data.efc_force.shape)
+
+
+def _same_head(plant, model, data, ids, c, ws=None):
+    """The C's head equals the Python's; ws: (ws_R_b, b_p_ws) the C was given, if not the plant's."""
+    probe = copy.copy(plant)
+    probe.model, probe.data = model, data
+    if ws is not None:
+        probe._ws_R_b, probe._b_p_ws = ws[0].tolist(), ws[1].tolist()
+    probe._obj_views = (data.xpos[plant.obj], data.xmat[plant.obj])
+    want, normal = _python_head(probe, ids)
+    want[0] = 0.0
+    got, got_normal = _c_head(c)
+    assert got.tobytes() == want.tobytes(), got - want
+    assert got_normal == normal and c.table_normal() == twin.table_normal_force(model, data, ids)
+
+
+def _flipped(ids):
+    """ids with every contact class's sign reversed: the branches of the other geom order (the frame's normal
+    pointing at geom1), which the scene's geom ids do not produce."""
+    flip = [[(-k if isinstance(k, float) else k) for k in row] for row in ids.pair_kind]
+    return dataclasses.replace(ids, pair_kind=flip)
+
+
+@pytest.fixture(scope="module")
+def random_states(robot):
+    """Arm configurations around home, each solved by mj_forward (contact forces from the constraint solve):
+    link capsules and the pad on the table."""
+    plant = TwinPlant(robot.cfg, PlantParams(scene=scene_of_geometry(robot.cfg.task.geometry)))
+    rng = np.random.default_rng(0)
+    return plant, [robot.q_home + rng.normal(0.0, 0.8, len(plant.qadr)) for _ in range(200)]
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+@pytest.mark.parametrize("flip", [False, True])
+def test_the_truth_head_and_table_normal_equal_the_python_on_random_contacts(random_states, cone, flip):
+    plant, qs = random_states
+    model = copy.copy(plant.model)
+    if cone == "pyramidal":  # contact forces through mj_contactForce (twin._Ids.efc_direct is False)
+        model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    data = mujoco.MjData(model)
+    ids = twin._ids(model)
+    assert ids.efc_direct == (cone == "elliptic")
+    ids = _flipped(ids) if flip else ids
+    # a ws frame of no shipped config (the shipped ones have zeros in their rotation: products that vanish)
+    ws = (np.linalg.qr(np.random.default_rng(2).normal(size=(3, 3)))[0], np.array([0.3, -0.2, 0.1]))
+    c = cplant.CPlant(model, data, ids, plant.obj, *ws)
+    kinds, rng = set(), np.random.default_rng(1)
+    for i, q in enumerate(qs):
+        data.qpos[:] = plant.model.qpos0
+        data.qpos[plant.qadr] = q
+        a = model.jnt_qposadr[model.body_jntadr[plant.obj]]  # the object's x, y, yaw: moved and turned
+        data.qpos[a:a + 3] += (*rng.normal(0.0, 0.05, 2), rng.uniform(-np.pi, np.pi))
+        mujoco.mj_forward(model, data)
+        for g1, g2 in data.contact.geom.tolist():
+            k = ids.pair_kind[g1][g2]
+            kinds.add("link" if isinstance(k, int) else k)
+        _same_head(plant, model, data, ids, c, ws)
+        if i % 2 and cone == "elliptic":  # (mj_contactForce recomputes the pyramid's forces from efc_force)
+            _scramble(data, rng)
+            _same_head(plant, model, data, ids, c, ws)
+    assert "link" in kinds and ({-2.0} if flip else {2.0}) <= kinds  # the classes were exercised
+
+
+@pytest.fixture(scope="module")
+def pressing_pair(robot):
+    """Two twins, the C path and the Python one, and one runtime pressing 5 N on the object from 2 mm above it:
+    tick(plant) runs one control tick on either."""
+    ctrl = load_controller(GEN)
+    cfg = robot.cfg
+    geo = cfg.task.geometry
+    mp = pytest.MonkeyPatch()
+    c_plant = _plant(cfg, mp, "c")
+    py_plant = _plant(cfg, mp, "python")
+    mp.undo()
+    assert c_plant.c_truth and not py_plant.c_truth
+    from hicgen.ik import IKSolver
+
+    q0 = IKSolver(robot.model, cfg.frames.end_effector, robot.ws).solve(
+        (*geo.object_xy_ws, geo.object_size[2] + geo.surface_layer + 0.002), np.eye(3), robot.q_home,
+        np.random.default_rng(0))
+    st = c_plant.static_truth()
+    theta = np.r_[st["payload_mass"], st["payload_mass"] * st["payload_com"], st["sensor_bias"]]
+    ref = np.r_[ctrl.law.forward_kinematics(q=q0)["x"], np.zeros(12), [0.0, 0.0, -5.0], [0.0, 0.0, 1.0]]
+    steppers = {}
+    for p in (c_plant, py_plant):
+        p.reset(q0)
+        steppers[id(p)] = Stepper(ctrl.runtime({**ctrl.config_params(), "theta_ft": theta}))
+        steppers[id(p)].ref[:] = ref
+    return c_plant, py_plant, steppers
+
+
+def test_a_pressing_run_logs_and_steps_the_same_bits_on_both_paths(pressing_pair):
+    """1500 ticks down onto the object and pressing, through RunLog.record_plant_c and record_plant: the same
+    rows, and the same MjData after every physics step."""
+    c_plant, py_plant, steppers = pressing_pair
+    n = len(c_plant.qadr)
+    logs = {id(p): RunLog(n, tuple(p.bodies), capacity=64) for p in (c_plant, py_plant)}  # grows: re-based
+    for k in range(1500):
+        for p, rec in ((c_plant, "record_plant_c"), (py_plant, "record_plant")):
+            s = steppers[id(p)]
+            m = p.read()
+            tau, st = s.hic(m.q, m.w_meas, s.ref)
+            d = s.read()
+            p.apply(tau)
+            getattr(logs[id(p)], rec)(1, m, tau, st, d.latched, d.ws_F, d.x, s.ref, p)
+            p.step()
+        assert c_plant.data.qpos.tobytes() == py_plant.data.qpos.tobytes(), k
+        assert c_plant.data.qvel.tobytes() == py_plant.data.qvel.tobytes(), k
+        assert c_plant.model.dof_frictionloss.tobytes() == py_plant.model.dof_frictionloss.tobytes(), k
+        if k % 100 == 99:  # the pad on the object, with scrambled frames and forces, on copies
+            for flip in (False, True):
+                m, d = copy.copy(c_plant.model), copy.copy(c_plant.data)
+                _scramble(d, np.random.default_rng(k))
+                ids = _flipped(twin._ids(m)) if flip else twin._ids(m)
+                _same_head(c_plant, m, d, ids, cplant.CPlant(m, d, ids, c_plant.obj, c_plant.ws_R_b, c_plant.b_p_ws))
+    a, b = logs[id(c_plant)], logs[id(py_plant)]
+    assert a.rows[:a.k].tobytes() == b.rows[:b.k].tobytes()
+    assert a.arrays().F_hand_object[-500:].min() > 1.0  # the pad-object terms were exercised
+
+
+def test_physics_steps_in_c_equal_the_python_with_and_without_a_known_normal(pressing_pair):
+    c_plant, _, _ = pressing_pair
+    for normal in (None, twin.contact_forces(c_plant.model, c_plant.data).table_normal, float("nan"), -3.0):
+        m1, m2 = copy.copy(c_plant.model), copy.copy(c_plant.model)
+        d1, d2 = copy.copy(c_plant.data), copy.copy(c_plant.data)
+        c = cplant.CPlant(m1, d1, twin._ids(m1), c_plant.obj, c_plant.ws_R_b, c_plant.b_p_ws)
+        c.physics_steps(10, normal)
+        twin.physics_steps(m2, d2, 10, normal)
+        assert d1.ncon > 0 and d1.qpos.tobytes() == d2.qpos.tobytes() and d1.qvel.tobytes() == d2.qvel.tobytes()
+        assert m1.dof_frictionloss.tobytes() == m2.dof_frictionloss.tobytes()
+
+
+def test_the_path_is_chosen_by_hicgen_plant_and_a_typo_is_an_error(robot, monkeypatch):
+    monkeypatch.setenv("HICGEN_PLANT", "C")
+    with pytest.raises(ValueError, match="HICGEN_PLANT='C'"):
+        _plant(robot.cfg)
+    monkeypatch.delenv("HICGEN_PLANT")
+    assert _plant(robot.cfg).c_truth
+
+
+def test_a_tilted_table_is_refused_by_the_c_and_runs_the_python(robot, monkeypatch):
+    plant = _plant(robot.cfg)
+    ids = dataclasses.replace(twin._ids(plant.model), table_axes_world=False)
+    with pytest.raises(ValueError, match="table's axes"):
+        cplant.CPlant(plant.model, plant.data, ids, plant.obj, plant.ws_R_b, plant.b_p_ws)
+    monkeypatch.setitem(twin._IDS, plant.model, ids)
+    monkeypatch.setattr(twin, "_ids", lambda model: ids)
+    plant.reset(robot.q_home)
+    assert not plant.c_truth
+
+
+def test_the_library_is_content_addressed(tmp_path, monkeypatch):
+    """Another source (one comment more) is another key and its own library; the same source, the same key."""
+    assert cplant.key() == cplant.key()
+    src = tmp_path / "cplant.c"
+    src.write_text(cplant.SOURCE.read_text() + "/* edited */\n")
+    before = cplant.key()
+    monkeypatch.setattr(cplant, "SOURCE", src)
+    assert cplant.key() != before
+    so = cplant.build(out_root=tmp_path)
+    assert so.is_file() and so.parent.name == cplant.key()
