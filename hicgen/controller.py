@@ -202,6 +202,16 @@ class FastStep:
         self.hic = lambda: int(f_hic(buf, q, w, ref, tau))
         self.approach = lambda with_ft=False: int(f_app(buf, q, w if with_ft else None, tau))
         self.read = lambda: f_diag(buf, diag)
+        # the same storage, buffers and functions as addresses, for C that steps this runtime itself
+        # (hicgen/sim/cplant.c's tick); the diagnostics fields it reads by their offsets
+        addr = lambda f: ct.cast(f, ct.c_void_p).value  # noqa: E731
+        D = type(self._diag)
+        self.handles = dict(ctrl=ct.addressof(buf), hic=addr(f_hic), approach=addr(f_app), get_diag=addr(f_diag),
+                            q=self.q.ctypes.data, w=self.w.ctypes.data, ref=ct.addressof(self._ref),
+                            tau=self.tau.ctypes.data, diag=ct.addressof(self._diag), latched_at=D.latched.offset,
+                            ws_F_at=D.ws_F.offset, x_at=D.x.offset)
+        if not (D.latched.size == 4 and D.ws_F.size == 24 and D.x.size == 48 and ct.sizeof(self._ref) == 24 * 8):
+            raise AssertionError("FastStep.handles: the diagnostics or reference layout is not the one cplant.c reads")
 
 
 class Runtime:

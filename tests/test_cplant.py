@@ -204,3 +204,99 @@ def test_the_library_is_content_addressed(tmp_path, monkeypatch):
     assert cplant.key() != before
     so = cplant.build(out_root=tmp_path)
     assert so.is_file() and so.parent.name == cplant.key()
+
+
+def _run(cfg, monkeypatch, path, plant=None):
+    from hicgen.tasks.experiment import RunSpec, run_one
+    from hicgen.tasks.params import CalibrationParams, DragToEdgeParams
+    from hicgen.tasks.setup import Setup
+
+    quick = DragToEdgeParams(approach_time=2.0, descend_time=0.6, press_time=0.6, hold_time=0.3, drag_time=1.5,
+                             calibration=CalibrationParams(enabled=False))
+    monkeypatch.setenv("HICGEN_PLANT", path)
+    spec = RunSpec(params=quick, seed=2, plant=plant or PlantParams(scene=scene_of_geometry(cfg.task.geometry)))
+    calls = {"fused": 0}
+    original = TwinPlant.fused_tick
+
+    def counted(self, stepper, log):
+        f = original(self, stepper, log)
+        calls["fused"] += f is not None
+        return f
+
+    monkeypatch.setattr(TwinPlant, "fused_tick", counted)
+    o = run_one(Setup.build(cfg, load_controller(GEN)), spec)
+    monkeypatch.undo()
+    return o, calls["fused"]
+
+
+def _same_run(a, b):
+    la, lb = a.result.log, b.result.log
+    assert la.k == lb.k and la.rows[:la.k].tobytes() == lb.rows[:lb.k].tobytes()
+    assert [dataclasses.astuple(r) for r in a.result.records] == [dataclasses.astuple(r) for r in b.result.records]
+    assert a.result.status == b.result.status and a.gates == b.gates
+    assert a.plant.data.qpos.tobytes() == b.plant.data.qpos.tobytes()
+
+
+def test_a_task_run_through_the_fused_tick_is_the_python_run_bit_for_bit(robot, monkeypatch):
+    """The runner's fused tick (TwinPlant.fused_tick: the controller step to the physics steps in one C call) on
+    a whole task, approach to drag, against the same run on the Python path: the same log rows, phase records,
+    gates and final state."""
+    c, n_fused = _run(robot.cfg, monkeypatch, "c")
+    py, n_py = _run(robot.cfg, monkeypatch, "python")
+    assert n_fused == len(c.result.records) and n_py == 0  # every phase of the one, none of the other fused
+    _same_run(c, py)
+    assert c.result.status == "completed" and c.result.log.arrays().F_hand_object.max() > 1.0
+
+
+def test_a_perturbed_plant_runs_its_hooks_in_python(robot, monkeypatch):
+    """Perturbations are Python hooks on the measurement and the torque: no fused tick, and the run is the
+    Python path's."""
+    from hicgen.sim.perturb import QGlitch
+
+    plant = PlantParams(scene=scene_of_geometry(robot.cfg.task.geometry), perturbations=(QGlitch(t=2.5, joint=3, value=0.01),))
+    c, n_fused = _run(robot.cfg, monkeypatch, "c", plant)
+    py, _ = _run(robot.cfg, monkeypatch, "python", plant)
+    assert n_fused == 0
+    _same_run(c, py)
+
+
+def test_the_fused_tick_equals_the_python_tick_with_the_torque_clamped(pressing_pair):
+    """TwinPlant.fused_tick against Stepper + apply + record_plant + step by hand, on approach and HIC ticks, with
+    torque limits tight enough that the clamp acts (the log keeps the controller's torque, the plant gets the
+    clamped one)."""
+    c_plant, py_plant, steppers = pressing_pair
+    n = len(c_plant.qadr)
+    logs = {id(p): RunLog(n, tuple(p.bodies), capacity=16) for p in (c_plant, py_plant)}
+    q_start = c_plant.data.qpos[c_plant.qadr].copy()
+    for p in (c_plant, py_plant):
+        p.tau_lo, p.tau_hi = np.full(n, -4.0), np.full(n, 4.0)
+        assert steppers[id(p)].rt.approach_start(q_start, q_start + 0.05, 0.5) == 0
+    fused = c_plant.fused_tick(steppers[id(c_plant)], logs[id(c_plant)])
+    clamped = 0
+    for k in range(600):
+        hic = k >= 300
+        m = c_plant.read()
+        s = steppers[id(c_plant)]
+        if hic:
+            s.fast.w[:] = m.w_meas
+        s.fast.q[:] = m.q
+        fused(hic, 3)
+        p, s = py_plant, steppers[id(py_plant)]
+        m = p.read()
+        tau, st = s.hic(m.q, m.w_meas, s.ref) if hic else s.approach(m.q)
+        d = s.read()
+        p.apply(tau)
+        logs[id(p)].record_plant(3, m, tau, st, d.latched, d.ws_F, d.x, s.ref, p)
+        p.step()
+        clamped += not np.array_equal(tau, p.tau)
+        assert c_plant.data.qpos.tobytes() == py_plant.data.qpos.tobytes(), k
+        assert c_plant.tau.tobytes() == py_plant.tau.tobytes() and c_plant.t == py_plant.t, k
+    a, b = logs[id(c_plant)], logs[id(py_plant)]
+    assert a.rows[:a.k].tobytes() == b.rows[:b.k].tobytes()
+    assert clamped > 50
+
+
+def test_the_fused_tick_refuses_a_log_of_another_layout(pressing_pair):
+    c_plant, _, steppers = pressing_pair
+    with pytest.raises(AssertionError, match="log row"):
+        c_plant.fused_tick(steppers[id(c_plant)], RunLog(len(c_plant.qadr), (), capacity=4))

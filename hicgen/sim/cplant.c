@@ -10,6 +10,8 @@
    Python's max(0.0, x) is x > 0.0 ? x : 0.0 (NaN and -0.0 give 0.0), and max over the per-link sums keeps
    the first of equal values: both are written that way here. */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include <mujoco/mujoco.h>
 
 /* what the functions read besides the model and the data: hicgen/sim/cplant.py fills it from twin._Ids */
@@ -134,4 +136,72 @@ double hicgen_truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_
     out[14] = atan2(cy, cx);
   }
   return weight + hand_object;
+}
+
+/* --- one control tick: the controller's step, the torque applied, the log row, the physics steps ---------------
+
+   hicgen.tasks.runner's tick on a TwinPlant without perturbations, from the controller step to the physics steps
+   (Stepper.hic / approach, Stepper.read, TwinPlant.apply, RunLog.record_plant_c, TwinPlant.step), in that order
+   and with the same arithmetic: the runtime's own functions, called through the pointers of its library. */
+
+typedef uint32_t (*hicgen_hic_fn)(void* c, const double* q, const double* w, const void* ref, double* tau);
+typedef uint32_t (*hicgen_approach_fn)(void* c, const double* q, const double* w, double* tau);
+typedef void (*hicgen_diag_fn)(const void* c, void* d);
+
+typedef struct {
+  /* the controller runtime: hicgen.controller.FastStep's storage and buffers */
+  void* ctrl;
+  hicgen_hic_fn hic;
+  hicgen_approach_fn approach;
+  hicgen_diag_fn get_diag;
+  const double *q, *w;   /* the measurement the step reads (FastStep.q, .w) */
+  const double* ref;     /* the reference struct: 24 doubles (FastStep.ref, the log's ref) */
+  double* tau;           /* the controller's torque (FastStep.tau) */
+  void* diag;            /* the diagnostics struct */
+  int latched_at, ws_F_at, x_at;  /* byte offsets of its latched (uint32), ws_F (3), x (6) */
+  /* the plant */
+  int n;                 /* joints = actuators, in order */
+  const int* qadr;       /* qpos address of each joint */
+  const double *tau_lo, *tau_hi;
+  double* tau_applied;   /* TwinPlant.tau */
+  int decimation;        /* physics steps per tick */
+  int e_body, n_tracked;
+  const int* tracked;    /* the tracked links' bodies (plant.truth_columns' b_p_<link>) */
+} hicgen_tick_spec;
+
+/* np.maximum / np.minimum: a NaN operand gives that NaN (the first one) */
+static double np_max(double a, double b) { return a != a ? a : (b != b ? b : (a >= b ? a : b)); }
+static double np_min(double a, double b) { return a != a ? a : (b != b ? b : (a <= b ? a : b)); }
+
+/* row: the log row of this tick (hicgen.tasks.runlog's layout, TRUTH_SCALARS = 15); returns the step's status */
+uint32_t hicgen_tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, const hicgen_tick_spec* s,
+                     int hic, double phase, double t, double* row) {
+  const char* diag = (const char*)s->diag;
+  uint32_t st, latched;
+  double normal, *out;
+  int n = s->n, j;
+  st = hic ? s->hic(s->ctrl, s->q, s->w, s->ref, s->tau) : s->approach(s->ctrl, s->q, NULL, s->tau);
+  s->get_diag(s->ctrl, s->diag);
+  for (j = 0; j < n; j++) {
+    double a = np_min(np_max(s->tau[j], s->tau_lo[j]), s->tau_hi[j]);
+    s->tau_applied[j] = a;
+    d->ctrl[j] = a;
+  }
+  memcpy(&latched, diag + s->latched_at, sizeof latched);
+  row[0] = phase;
+  row[1] = (double)st;
+  row[2] = (double)latched;
+  normal = hicgen_truth_head(m, d, ids, t, row + 3);
+  out = row + 18;
+  memcpy(out, s->q, n * sizeof *out), out += n;
+  memcpy(out, s->tau, n * sizeof *out), out += n;
+  memcpy(out, diag + s->ws_F_at, 3 * sizeof *out), out += 3;
+  memcpy(out, diag + s->x_at, 6 * sizeof *out), out += 6;
+  memcpy(out, s->ref, 24 * sizeof *out), out += 24;
+  for (j = 0; j < n; j++) *out++ = d->qpos[s->qadr[j]];
+  memcpy(out, d->xpos + 3 * s->e_body, 3 * sizeof *out), out += 3;
+  memcpy(out, d->xmat + 9 * s->e_body, 9 * sizeof *out), out += 9;
+  for (j = 0; j < s->n_tracked; j++, out += 3) memcpy(out, d->xpos + 3 * s->tracked[j], 3 * sizeof *out);
+  hicgen_physics_steps(m, d, s->decimation, 1, normal, ids);
+  return st;
 }

@@ -84,6 +84,14 @@ class _Ids(ctypes.Structure):
                 ("ws_R_b", ctypes.c_void_p), ("b_p_ws", ctypes.c_void_p)]
 
 
+class _TickSpec(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_void_p) for name in ("ctrl", "hic", "approach", "get_diag", "q", "w", "ref", "tau",
+                                                     "diag")] + \
+               [(name, ctypes.c_int) for name in ("latched_at", "ws_F_at", "x_at", "n")] + \
+               [(name, ctypes.c_void_p) for name in ("qadr", "tau_lo", "tau_hi", "tau_applied")] + \
+               [(name, ctypes.c_int) for name in ("decimation", "e_body", "n_tracked")] + [("tracked", ctypes.c_void_p)]
+
+
 @functools.lru_cache(maxsize=None)
 def library() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(build()))
@@ -94,6 +102,8 @@ def library() -> ctypes.CDLL:
     lib.hicgen_truth_head.restype = d
     lib.hicgen_table_normal.argtypes = [vp, vp, vp]
     lib.hicgen_table_normal.restype = d
+    lib.hicgen_tick.argtypes = [vp, vp, vp, vp, i, d, d, vp]
+    lib.hicgen_tick.restype = ctypes.c_uint32
     return lib
 
 
@@ -129,6 +139,7 @@ class CPlant:
         self.ids = _Ids(ng, ids.obj_body, ids.obj_dof, int(ids.efc_direct), ids.mu, ids.r_yaw, ids.g_n,
                         kind.ctypes.data, link.ctypes.data, self._keep[2].ctypes.data, self._keep[3].ctypes.data)
         self._keep += (model, data)  # the addresses below live as long as these objects
+        self._m, self._d = model._address, data._address
         lib = library()
         m, d, p = model._address, data._address, ctypes.addressof(self.ids)
         steps, head, normal = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal
@@ -136,3 +147,17 @@ class CPlant:
                                                                 0.0 if table_normal is None else table_normal, p)
         self.truth_head = lambda t, out_address: head(m, d, p, t, out_address)
         self.table_normal = lambda: normal(m, d, p)
+
+    def tick_function(self, fast, n: int, qadr, tau_lo, tau_hi, decimation: int, e_body: int, tracked):
+        """(tick(hic, phase, t, row_address) -> status, tau_applied): hicgen_tick bound to the controller runtime of
+        `fast` (hicgen.controller.FastStep) and this plant; tau_applied is the array the C writes the applied torque
+        to."""
+        h = fast.handles
+        keep = [np.ascontiguousarray(qadr, np.intc), np.ascontiguousarray(tau_lo, float),
+                np.ascontiguousarray(tau_hi, float), np.zeros(n), np.ascontiguousarray(tracked, np.intc)]
+        spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
+                         h["diag"], h["latched_at"], h["ws_F_at"], h["x_at"], n, *(a.ctypes.data for a in keep[:4]),
+                         decimation, e_body, len(keep[4]), keep[4].ctypes.data)
+        self._keep += (spec, keep, fast)
+        fn, m, d, p, sp = library().hicgen_tick, self._m, self._d, ctypes.addressof(self.ids), ctypes.addressof(spec)
+        return (lambda hic, phase, t, row: fn(m, d, p, sp, hic, phase, t, row)), keep[3]

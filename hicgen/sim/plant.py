@@ -206,6 +206,27 @@ class TwinPlant:
         self.tau = np.minimum(np.maximum(tau, self.tau_lo), self.tau_hi)
         self._ctrl[:] = self.tau
 
+    def fused_tick(self, stepper, log):
+        """tick(hic, phase) for hicgen.tasks.runner: the controller step of stepper (its runtime's buffers hold the
+        measurement and the reference), the torque applied, log's next row (RunLog.record_plant_c's) and step(),
+        in one call of C (hicgen/sim/cplant.c's hicgen_tick), the same bits; None where that does not apply (the
+        Python path, or perturbations, whose hooks are Python)."""
+        if self._c is None or self.perturbations:
+            return None
+        n = len(self.qadr)
+        if log.width != 18 + 3 * n + 3 + 6 + 24 + 12 + 3 * len(self.bodies):
+            raise AssertionError(f"fused_tick: a log row of {log.width} values is not the one hicgen_tick writes")
+        fn, ta = self._c.tick_function(stepper.fast, n, self.qadr, self.tau_lo, self.tau_hi, self.decimation,
+                                       self.e_body, list(self.bodies.values()))
+        row = log.row_address
+
+        def tick(hic: bool, phase: int) -> None:
+            fn(hic, phase, self.t, row())
+            self.tau, self._table_normal = ta, None
+            self.k += 1
+            self.t = self.k * self.control_dt
+        return tick
+
     def step(self) -> None:
         # the first physics step reuses the table's normal force of the truth taken at this state, if any
         normal, self._table_normal = self._table_normal, None
@@ -222,7 +243,7 @@ class TwinPlant:
         R_E = self._xmat[self.e_body].reshape(3, 3).copy()
         c = twin.contact_forces(self.model, d)
         self._table_normal = c.table_normal
-        return Truth(self.t, self._qpos[self._qs].copy(), self._qvel[self._vs].copy(), self.tau, P[0], R_E,
+        return Truth(self.t, self._qpos[self._qs].copy(), self._qvel[self._vs].copy(), self.tau.copy(), P[0], R_E,
                      {f: P[2 + i] for i, f in enumerate(self.bodies)}, c,
                      self._object_ws(P[1], self._xmat[self.obj]), self.w_true)
 

@@ -93,6 +93,11 @@ class RunLog:
         row[0:self.scalars] = (phase, status, latched) + head
         np.concatenate((m.q, tau, ws_F, x, ref) + views, out=row[self.scalars:])
 
+    def row_address(self) -> int:
+        """The address of a new row (C writes it: hicgen.sim.plant.TwinPlant.fused_tick)."""
+        self._row()
+        return self._head0 - 3 * 8 + (self.k - 1) * self.width * 8
+
     def record_plant_c(self, phase: int, m, tau, status: int, latched: int, ws_F, x, ref, plant) -> None:
         """record_plant() for a plant whose truth head is written by C straight into the row (plant.c_truth:
         hicgen.sim.plant.TwinPlant.write_truth_head); the same row."""

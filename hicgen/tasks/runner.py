@@ -129,20 +129,31 @@ class Runner:
         m = read()
         ctx.t, ctx.m = k0 * dt, m
         tick = phase.reference.start(ctx, m)
+        # the same tick with its controller step to its physics steps in one C call (TwinPlant.fused_tick), where
+        # the plant has it and the reference is the runtime's own buffer (the C reads it there)
+        fused = plant.fused_tick(step, log) if hasattr(plant, "fused_tick") and ref is step.fast.ref else None
+        fq, fw = step.fast.q, step.fast.w
         while True:
             t = k * dt
-            if hic:
-                tick(t, m, ctx, ref)
-                tau, st = step.hic(m.q, m.w_meas, ref)
+            if fused is not None:
+                if hic:
+                    tick(t, m, ctx, ref)
+                    fw[:] = m.w_meas
+                fq[:] = m.q
+                fused(hic, index)
             else:
-                tau, st = step.approach(m.q)
-            step.read()
-            apply(tau)
-            if truth is None:
-                rec(index, m, tau, st, d.latched, ws_F, x, ref, plant)
-            else:
-                rec(index, m, tau, st, d, ref, truth())
-            advance()
+                if hic:
+                    tick(t, m, ctx, ref)
+                    tau, st = step.hic(m.q, m.w_meas, ref)
+                else:
+                    tau, st = step.approach(m.q)
+                step.read()
+                apply(tau)
+                if truth is None:
+                    rec(index, m, tau, st, d.latched, ws_F, x, ref, plant)
+                else:
+                    rec(index, m, tau, st, d, ref, truth())
+                advance()
             for h in on_tick:
                 h(t, m, ctx)
             k += 1
