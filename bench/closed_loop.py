@@ -8,6 +8,9 @@ y and the attitude, force control on z (F_des = -5 N: the hand goes down, touche
 presses), so contacts are part of the cost; theta_ft = the twin's true payload and sensor bias (what
 the calibration finds). Reports simulated seconds per wall second and where the wall time goes.
 
+`fused` runs it as the demo's runner does: plant.read in Python, then the controller step, the clamp, the log
+row and the physics steps in one C call (TwinPlant.fused_tick), every tick logged.
+
 `plain_c` runs the same scenario in bench/plain_loop.c: MuJoCo's C API and the generated runtime linked
 statically, no Python in the loop (mj_step only: no sensor model, no friction update).
 """
@@ -94,7 +97,41 @@ def run(robot, ctrl, sim_seconds: float = 3.0) -> dict:
                          plant_step=t_phys * us, loop_other=(wall - t_read - t_ctrl - t_apply - t_phys) * us),
         scenario=scenario, final_ws_F=list(map(float, diag.ws_F)), final_x_error=list(map(float, diag.x - x_des)),
         status_or=status_or, status_bits=ctrl.decode_status(status_or), n_contacts_final=int(plant.data.ncon),
-        notes="hicgen.sim.plant.TwinPlant (sensor noise and bias, friction update) + Stepper (Runtime.fast()), no log")
+        notes="hicgen.sim.plant.TwinPlant (sensor noise and bias, friction update) + Stepper (Runtime.fast()), no log",
+        fused=fused(robot, ctrl, sim_seconds))
+
+
+def fused(robot, ctrl, sim_seconds: float = 3.0) -> dict:
+    """The same scenario as the demo's runner ticks it (hicgen.tasks.runner): plant.read in Python, then
+    TwinPlant.fused_tick (the controller step, the clamp, the log row with the truth, the physics steps in one
+    C call of hicgen/sim/cplant.c), every tick logged."""
+    from hicgen.tasks.runlog import RunLog
+    from hicgen.tasks.stepper import Stepper
+
+    plant, q0, theta, x_des, F_des, s, scenario = _scenario(robot, ctrl)
+    if not getattr(plant, "c_truth", False):
+        return dict(measured=False, reason="the twin runs its Python path here (HICGEN_PLANT=python, or a tilted table)")
+    step = Stepper(ctrl.runtime({**ctrl.config_params(), "theta_ft": theta}))
+    step.ref[:] = np.r_[x_des, np.zeros(12), F_des, s]
+    steps = int(round(sim_seconds / plant.control_dt))
+    log = RunLog(len(q0), tuple(plant.bodies), capacity=steps + 1)
+    tick, fq, fw = plant.fused_tick(step, log), step.fast.q, step.fast.w
+    t_read = 0.0
+    clock = time.perf_counter
+    t0 = clock()
+    for _ in range(steps):
+        a = clock()
+        m = plant.read()
+        t_read += clock() - a
+        fq[:], fw[:] = m.q, m.w_meas
+        tick(True, 0)
+    wall = clock() - t0
+    us = 1e6 / steps
+    return dict(measured=True, simulated_s=steps * plant.control_dt, wall_s=wall,
+                sim_s_per_wall_s=steps * plant.control_dt / wall,
+                per_step_us=dict(total=wall * us, plant_read=t_read * us, fused_tick=(wall - t_read) * us),
+                logged_rows=int(log.k), final_F_hand_object=float(log.arrays().F_hand_object[-1]),
+                notes="plant.read + TwinPlant.fused_tick (hicgen/sim/cplant.c), every tick logged: the demo's tick")
 
 
 def plain_c(robot, ctrl, gen_dir, lib_dir, work_dir, sim_seconds: float = 10.0) -> dict:

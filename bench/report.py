@@ -179,6 +179,15 @@ def table(r: dict) -> str:
               f"{ps['total']:.1f} µs = plant.read {ps['plant_read']:.1f} + step_hic {ps['controller_fast_step']:.1f} + "
               f"plant.apply {ps['plant_apply']:.1f} + plant.step (physics) {ps['plant_step']:.1f} + loop {ps['loop_other']:.1f}. "
               f"Scenario: {lp['scenario']}; status bits seen {lp['status_bits']}, final ws_F {[round(x, 2) for x in lp['final_ws_F']]} N.", ""]
+        fz = lp.get("fused", {})
+        if fz.get("measured"):
+            fs = fz["per_step_us"]
+            L += [f"**Closed loop, the demo's tick** (plant.read in Python, then TwinPlant.fused_tick: the controller step, "
+                  f"the clamp, the logged row and the physics steps in one C call, hicgen/sim/cplant.c; same scenario, every "
+                  f"tick logged): **{fz['sim_s_per_wall_s']:.1f} simulated s per wall s**; per step {fs['total']:.1f} µs = "
+                  f"plant.read {fs['plant_read']:.1f} + fused tick {fs['fused_tick']:.1f}.", ""]
+        elif fz:
+            L += [f"**Closed loop, the demo's tick**: not measured ({fz.get('reason')}).", ""]
     else:
         L += [f"**Closed loop**: not measured ({lp.get('reason')}).", ""]
     pc = r.get("closed_loop_plain_c", {})
