@@ -209,7 +209,7 @@ class FastStep:
         self.handles = dict(ctrl=ct.addressof(buf), hic=addr(f_hic), approach=addr(f_app), get_diag=addr(f_diag),
                             q=self.q.ctypes.data, w=self.w.ctypes.data, ref=ct.addressof(self._ref),
                             tau=self.tau.ctypes.data, diag=ct.addressof(self._diag), latched_at=D.latched.offset,
-                            ws_F_at=D.ws_F.offset, x_at=D.x.offset)
+                            ws_F_at=D.ws_F.offset, x_at=D.x.offset, abi=rt.ctrl.manifest["abi_version"])
         if not (D.latched.size == 4 and D.ws_F.size == 24 and D.x.size == 48 and ct.sizeof(self._ref) == 24 * 8):
             raise AssertionError("FastStep.handles: the diagnostics or reference layout is not the one cplant.c reads")
 

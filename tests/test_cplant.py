@@ -300,3 +300,13 @@ def test_the_fused_tick_refuses_a_log_of_another_layout(pressing_pair):
     c_plant, _, steppers = pressing_pair
     with pytest.raises(AssertionError, match="log row"):
         c_plant.fused_tick(steppers[id(c_plant)], RunLog(len(c_plant.qadr), (), capacity=4))
+
+
+def test_the_fused_tick_refuses_a_runtime_of_another_abi(pressing_pair, monkeypatch):
+    """hicgen_tick calls the runtime's step functions by their ABI-4 signatures: another ABI is an error, not a
+    call with the wrong arguments."""
+    c_plant, _, steppers = pressing_pair
+    fast = steppers[id(c_plant)].fast
+    monkeypatch.setitem(fast.handles, "abi", cplant.RUNTIME_ABI + 1)
+    with pytest.raises(ValueError, match="runtime ABI"):
+        c_plant.fused_tick(steppers[id(c_plant)], RunLog(len(c_plant.qadr), tuple(c_plant.bodies), capacity=4))

@@ -28,6 +28,7 @@ from hicgen.codegen.build import compiler_version
 SOURCE = Path(__file__).with_name("cplant.c")
 FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "-fPIC", "-shared")
 MAX_LINKS = 64  # the C's per-link table
+RUNTIME_ABI = 4  # the runtime ABI whose step functions hicgen_tick calls (their signatures, the structs' layout)
 
 
 def mujoco_dir() -> Path:
@@ -153,6 +154,9 @@ class CPlant:
         `fast` (hicgen.controller.FastStep) and this plant; tau_applied is the array the C writes the applied torque
         to."""
         h = fast.handles
+        if h["abi"] != RUNTIME_ABI:
+            raise ValueError(f"cplant: the controller's runtime ABI is {h['abi']}, hicgen_tick (hicgen/sim/cplant.c) calls "
+                             f"ABI {RUNTIME_ABI}'s step functions: update it with the runtime's signatures")
         keep = [np.ascontiguousarray(qadr, np.intc), np.ascontiguousarray(tau_lo, float),
                 np.ascontiguousarray(tau_hi, float), np.zeros(n), np.ascontiguousarray(tracked, np.intc)]
         spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
