@@ -103,6 +103,9 @@ def test_the_truth_head_and_table_normal_equal_the_python_on_random_contacts(ran
         if i % 2 and cone == "elliptic":  # (mj_contactForce recomputes the pyramid's forces from efc_force)
             _scramble(data, rng)
             _same_head(plant, model, data, ids, c, ws)
+        if i % 7 == 0:  # a non-finite object pose: the yaw is math.atan2's NaN (+NaN), not libm's
+            data.xmat[plant.obj, 3] = -np.nan  # a negative NaN: libm keeps its sign, math.atan2 does not
+            _same_head(plant, model, data, ids, c, ws)
     assert "link" in kinds and ({-2.0} if flip else {2.0}) <= kinds  # the classes were exercised
 
 
@@ -116,8 +119,7 @@ def pressing_pair(robot):
     mp = pytest.MonkeyPatch()
     c_plant = _plant(cfg, mp, "c")
     py_plant = _plant(cfg, mp, "python")
-    mp.undo()
-    assert c_plant.c_truth and not py_plant.c_truth
+    mp.undo()  # the path is decided at construction: the resets below keep it
     from hicgen.ik import IKSolver
 
     q0 = IKSolver(robot.model, cfg.frames.end_effector, robot.ws).solve(
@@ -131,6 +133,7 @@ def pressing_pair(robot):
         p.reset(q0)
         steppers[id(p)] = Stepper(ctrl.runtime({**ctrl.config_params(), "theta_ft": theta}))
         steppers[id(p)].ref[:] = ref
+    assert c_plant.c_truth and not py_plant.c_truth and py_plant._c is None
     return c_plant, py_plant, steppers
 
 
@@ -268,8 +271,8 @@ def test_the_fused_tick_equals_the_python_tick_with_the_torque_clamped(pressing_
     n = len(c_plant.qadr)
     logs = {id(p): RunLog(n, tuple(p.bodies), capacity=16) for p in (c_plant, py_plant)}
     q_start = c_plant.data.qpos[c_plant.qadr].copy()
-    for p in (c_plant, py_plant):
-        p.tau_lo, p.tau_hi = np.full(n, -4.0), np.full(n, 4.0)
+    for p in (c_plant, py_plant):  # joint 6 held at zero by a -0.0 / +0.0 pair: numpy's ties are the C's
+        p.tau_lo, p.tau_hi = np.r_[np.full(n - 1, -4.0), -0.0], np.r_[np.full(n - 1, 4.0), 0.0]
         assert steppers[id(p)].rt.approach_start(q_start, q_start + 0.05, 0.5) == 0
     fused = c_plant.fused_tick(steppers[id(c_plant)], logs[id(c_plant)])
     clamped = 0
@@ -296,10 +299,22 @@ def test_the_fused_tick_equals_the_python_tick_with_the_torque_clamped(pressing_
     assert clamped > 50
 
 
-def test_the_fused_tick_refuses_a_log_of_another_layout(pressing_pair):
+def test_the_fused_tick_refuses_a_log_of_another_layout_and_a_stale_tick(pressing_pair, monkeypatch):
     c_plant, _, steppers = pressing_pair
     with pytest.raises(AssertionError, match="log row"):
         c_plant.fused_tick(steppers[id(c_plant)], RunLog(len(c_plant.qadr), (), capacity=4))
+    log = RunLog(len(c_plant.qadr), tuple(c_plant.bodies), capacity=4)
+    swapped = dict(log.offsets)  # the same width, two columns of the same size in the other order
+    swapped["ws_F"], swapped["F_hand_object_ws"] = log.offsets["F_hand_object_ws"], log.offsets["ws_F"]
+    monkeypatch.setattr(log, "offsets", dict(sorted(swapped.items(), key=lambda kv: kv[1])))
+    with pytest.raises(AssertionError, match="log row"):
+        c_plant.fused_tick(steppers[id(c_plant)], log)
+    monkeypatch.undo()
+    plant = _plant(c_plant.cfg)
+    tick = plant.fused_tick(Stepper(load_controller(GEN).runtime()), RunLog(len(plant.qadr), tuple(plant.bodies)))
+    plant.reset(plant.data.qpos[plant.qadr].copy())
+    with pytest.raises(RuntimeError, match="reset after"):
+        tick(False, 0)
 
 
 def test_the_fused_tick_refuses_a_runtime_of_another_abi(pressing_pair, monkeypatch):
@@ -310,3 +325,47 @@ def test_the_fused_tick_refuses_a_runtime_of_another_abi(pressing_pair, monkeypa
     monkeypatch.setitem(fast.handles, "abi", cplant.RUNTIME_ABI + 1)
     with pytest.raises(ValueError, match="runtime ABI"):
         c_plant.fused_tick(steppers[id(c_plant)], RunLog(len(c_plant.qadr), tuple(c_plant.bodies), capacity=4))
+
+
+def test_a_mujoco_error_in_the_c_raises_as_the_bindings_do_and_the_process_lives(robot):
+    """An arena too small for the contacts: mujoco.mj_step raises mujoco.FatalError on the Python path; the C
+    path raises the same (MuJoCo's default handler would end the process), with MuJoCo's message, and restores
+    MuJoCo's error handler. Through TwinPlant.step on both paths."""
+    import ctypes
+
+    scene = scene_of_geometry(robot.cfg.task.geometry)
+    spec = twin.build_spec(robot.cfg, scene, robot.cfg.gravity_compensated_by_robot)
+    spec.memory = 4000
+    small = spec.compile()
+    mujoco_lib = ctypes.CDLL(str(cplant.mujoco_lib()))
+    handler = ctypes.c_void_p.in_dll(mujoco_lib, "mju_user_error")
+    before = handler.value
+    errors = {}
+    for path in ("c", "python"):
+        mp = pytest.MonkeyPatch()
+        mp.setenv("HICGEN_PLANT", path)
+        plant = TwinPlant(robot.cfg, PlantParams(scene=scene))
+        mp.undo()
+        plant._model0 = small
+        plant.reset(robot.q_home)
+        assert plant.c_truth == (path == "c")
+        plant.data.qpos[plant.qadr] = robot.q_home + np.random.default_rng(0).normal(0.0, 0.8, len(plant.qadr))
+        with pytest.raises(mujoco.FatalError, match="mj_stackAlloc") as e:
+            for _ in range(20):
+                plant.step()
+        errors[path] = (plant.k, str(e.value).splitlines()[0])
+    assert errors["c"][0] == errors["python"][0] and errors["python"][1] in errors["c"][1]
+    assert handler.value == before
+
+
+def test_models_the_c_would_read_otherwise_are_refused(robot):
+    """cplant.refusal names why the C does not apply (TwinPlant then runs the Python path): geom gaps (contacts
+    outside the constraint set), a tilted table, another object body."""
+    plant = _plant(robot.cfg)
+    ids = twin._ids(plant.model)
+    assert cplant.refusal(plant.model, ids, plant.obj) is None
+    gap = copy.copy(plant.model)
+    gap.geom_gap[0] = 0.01
+    assert "gap" in cplant.refusal(gap, twin._ids(gap), plant.obj)
+    assert "axes" in cplant.refusal(plant.model, dataclasses.replace(ids, table_axes_world=False), plant.obj)
+    assert "body" in cplant.refusal(plant.model, ids, plant.obj + 1)

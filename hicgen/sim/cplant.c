@@ -4,15 +4,50 @@
 
    Each function is the Python of hicgen/sim/twin.py (physics_steps, table_normal_force, contact_sums) and
    TwinPlant._object_ws_tuple, operation for operation and in the same order, so both give the same bits:
-   tests/test_plant_fast_path.py runs both on the same states. What it is for: the demo loop spends more time
+   tests/test_cplant.py runs both on the same states. What it is for: the demo loop spends more time
    in those few lines of Python (a loop over the contacts, tuples of floats) than in mj_step.
 
    Python's max(0.0, x) is x > 0.0 ? x : 0.0 (NaN and -0.0 give 0.0), and max over the per-link sums keeps
-   the first of equal values: both are written that way here. */
+   the first of equal values: both are written that way here. Models where the Python path differs or fails
+   (flex contacts, geom gaps: contacts outside the constraint set) are refused by cplant.py.
+
+   A MuJoCo error inside these functions (mju_error: an arena overflow, a bad id) does not end the process,
+   as MuJoCo's default handler would: each entry point installs a handler that jumps back to it, and returns
+   1 with the message in hicgen_cplant_error() (cplant.py raises it as mujoco.FatalError, as the bindings
+   do). The handler is MuJoCo's process-wide mju_user_error, set for the call and restored after it: one
+   thread at a time per process steps a C plant. */
 #include <math.h>
+#include <setjmp.h>
 #include <stdint.h>
 #include <string.h>
 #include <mujoco/mujoco.h>
+
+static __thread jmp_buf* guard_jump;
+static __thread char guard_message[512];
+
+static void guard_on_error(const char* msg) {
+  strncpy(guard_message, msg ? msg : "", sizeof guard_message - 1);
+  guard_message[sizeof guard_message - 1] = 0;
+  longjmp(*guard_jump, 1);
+}
+
+const char* hicgen_cplant_error(void) { return guard_message; }
+
+/* the body of an entry point under the error handler: 0, or 1 after a MuJoCo error */
+#define GUARDED(body)                                        \
+  do {                                                       \
+    jmp_buf jump;                                            \
+    void (*previous)(const char*) = mju_user_error;          \
+    if (setjmp(jump)) {                                      \
+      mju_user_error = previous;                             \
+      return 1;                                              \
+    }                                                        \
+    guard_jump = &jump;                                      \
+    mju_user_error = guard_on_error;                         \
+    body;                                                    \
+    mju_user_error = previous;                               \
+    return 0;                                                \
+  } while (0)
 
 /* what the functions read besides the model and the data: hicgen/sim/cplant.py fills it from twin._Ids */
 typedef struct {
@@ -54,7 +89,7 @@ static int kind_of(const hicgen_cplant_ids* ids, const mjContact* c) {
 }
 
 /* N on the table under the object: m g + the pad-object normal forces (twin.table_normal_force) */
-double hicgen_table_normal(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids) {
+static double table_normal(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids) {
   double n = m->body_mass[ids->obj_body] * ids->g_n, s = 0.0, f[3];
   int i, any = 0;
   for (i = 0; i < d->ncon; i++) {
@@ -70,12 +105,12 @@ double hicgen_table_normal(const mjModel* m, const mjData* d, const hicgen_cplan
 
 /* n physics steps, the table friction of each set from the normal force of the state before it; the first
    uses table_normal when have_normal (twin.physics_steps) */
-void hicgen_physics_steps(const mjModel* m, mjData* d, int n, int have_normal, double table_normal,
+static void physics_steps(const mjModel* m, mjData* d, int n, int have_normal, double table_normal_in,
                           const hicgen_cplant_ids* ids) {
   mjtNum* fl = m->dof_frictionloss;  /* the model's: the friction is a property of the plant's model copy */
   int a = ids->obj_dof, k;
   for (k = 0; k < n; k++) {
-    double normal = (k == 0 && have_normal) ? table_normal : hicgen_table_normal(m, d, ids);
+    double normal = (k == 0 && have_normal) ? table_normal_in : table_normal(m, d, ids);
     double f = ids->mu * (normal > 0.0 ? normal : 0.0);
     fl[a] = fl[a + 1] = f;
     fl[a + 2] = f * ids->r_yaw;
@@ -87,7 +122,7 @@ void hicgen_physics_steps(const mjModel* m, mjData* d, int n, int have_normal, d
    the hand's forces on the object and on the table in ws axes, the object's ws position and yaw
    (plant.truth_columns' head); returns the table normal (twin.contact_sums for a table whose axes are the
    world's, TwinPlant._object_ws_tuple) */
-double hicgen_truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, double t, double* out) {
+static double truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, double t, double* out) {
   double weight = m->body_mass[ids->obj_body] * ids->g_n;
   double hand_object = 0.0, hand_table = 0.0, f_ho[3] = {0.0, 0.0, 0.0}, f_ht[3] = {0.0, 0.0, 0.0};
   double link_max = 0.0, link_sum[64], f[3];
@@ -133,7 +168,7 @@ double hicgen_truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_
     out[11] = R[0] * px + R[1] * py + R[2] * pz;
     out[12] = R[3] * px + R[4] * py + R[5] * pz;
     out[13] = R[6] * px + R[7] * py + R[8] * pz;
-    out[14] = atan2(cy, cx);
+    out[14] = (cx != cx || cy != cy) ? NAN : atan2(cy, cx);  /* math.atan2: a NaN argument gives +NaN */
   }
   return weight + hand_object;
 }
@@ -169,12 +204,13 @@ typedef struct {
   const int* tracked;    /* the tracked links' bodies (plant.truth_columns' b_p_<link>) */
 } hicgen_tick_spec;
 
-/* np.maximum / np.minimum: a NaN operand gives that NaN (the first one) */
-static double np_max(double a, double b) { return a != a ? a : (b != b ? b : (a >= b ? a : b)); }
-static double np_min(double a, double b) { return a != a ? a : (b != b ? b : (a <= b ? a : b)); }
+/* np.maximum / np.minimum on float64 arrays: a NaN operand gives that NaN (the first one), and of equal values
+   (+0.0 and -0.0) the second, as numpy's vector loops give them */
+static double np_max(double a, double b) { return a != a ? a : (b != b ? b : (a > b ? a : b)); }
+static double np_min(double a, double b) { return a != a ? a : (b != b ? b : (a < b ? a : b)); }
 
 /* row: the log row of this tick (hicgen.tasks.runlog's layout, TRUTH_SCALARS = 15); returns the step's status */
-uint32_t hicgen_tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, const hicgen_tick_spec* s,
+static uint32_t tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, const hicgen_tick_spec* s,
                      int hic, double phase, double t, double* row) {
   const char* diag = (const char*)s->diag;
   uint32_t st, latched;
@@ -191,7 +227,7 @@ uint32_t hicgen_tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, 
   row[0] = phase;
   row[1] = (double)st;
   row[2] = (double)latched;
-  normal = hicgen_truth_head(m, d, ids, t, row + 3);
+  normal = truth_head(m, d, ids, t, row + 3);
   out = row + 18;
   memcpy(out, s->q, n * sizeof *out), out += n;
   memcpy(out, s->tau, n * sizeof *out), out += n;
@@ -202,6 +238,27 @@ uint32_t hicgen_tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, 
   memcpy(out, d->xpos + 3 * s->e_body, 3 * sizeof *out), out += 3;
   memcpy(out, d->xmat + 9 * s->e_body, 9 * sizeof *out), out += 9;
   for (j = 0; j < s->n_tracked; j++, out += 3) memcpy(out, d->xpos + 3 * s->tracked[j], 3 * sizeof *out);
-  hicgen_physics_steps(m, d, s->decimation, 1, normal, ids);
+  physics_steps(m, d, s->decimation, 1, normal, ids);
   return st;
+}
+
+/* --- the entry points (cplant.py): 0, or 1 after a MuJoCo error (hicgen_cplant_error) ------------------------ */
+
+int hicgen_table_normal(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, double* normal) {
+  GUARDED(*normal = table_normal(m, d, ids));
+}
+
+int hicgen_physics_steps(const mjModel* m, mjData* d, int n, int have_normal, double normal,
+                         const hicgen_cplant_ids* ids) {
+  GUARDED(physics_steps(m, d, n, have_normal, normal, ids));
+}
+
+int hicgen_truth_head(const mjModel* m, const mjData* d, const hicgen_cplant_ids* ids, double t, double* out,
+                      double* normal) {
+  GUARDED(*normal = truth_head(m, d, ids, t, out));
+}
+
+int hicgen_tick(const mjModel* m, mjData* d, const hicgen_cplant_ids* ids, const hicgen_tick_spec* s, int hic,
+                double phase, double t, double* row, uint32_t* status) {
+  GUARDED(*status = tick(m, d, ids, s, hic, phase, t, row));
 }

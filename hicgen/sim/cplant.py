@@ -1,7 +1,7 @@
 """The twin's per-tick plumbing in C (hicgen/sim/cplant.c): built once per content key against the MuJoCo of the
 `mujoco` wheel, bound with ctypes, used by hicgen.sim.plant.TwinPlant for its physics steps and the computed
 head of its truth. The same operations as the Python of hicgen/sim/twin.py in the same order, so the same bits
-(tests/test_plant_fast_path.py); what it saves is the Python around them (the demo loop's ticks).
+(tests/test_cplant.py); what it saves is the Python around them (the demo loop's ticks).
 
 Content-addressed like the controller libraries (hicgen/codegen/build.py): build/sim/<key>/ with key = hash(the
 C source, the wheel's MuJoCo version and library, the compiler's version, the flags). HICGEN_PLANT=python makes
@@ -97,15 +97,17 @@ class _TickSpec(ctypes.Structure):
 def library() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(build()))
     vp, i, d = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
-    lib.hicgen_physics_steps.argtypes = [vp, vp, i, i, d, vp]
-    lib.hicgen_physics_steps.restype = None
-    lib.hicgen_truth_head.argtypes = [vp, vp, vp, d, vp]
-    lib.hicgen_truth_head.restype = d
-    lib.hicgen_table_normal.argtypes = [vp, vp, vp]
-    lib.hicgen_table_normal.restype = d
-    lib.hicgen_tick.argtypes = [vp, vp, vp, vp, i, d, d, vp]
-    lib.hicgen_tick.restype = ctypes.c_uint32
+    for name, args in (("hicgen_physics_steps", [vp, vp, i, i, d, vp]), ("hicgen_truth_head", [vp, vp, vp, d, vp, vp]),
+                       ("hicgen_table_normal", [vp, vp, vp, vp]), ("hicgen_tick", [vp, vp, vp, vp, i, d, d, vp, vp])):
+        f = getattr(lib, name)
+        f.argtypes, f.restype = args, ctypes.c_int  # 0, or 1 after a MuJoCo error
+    lib.hicgen_cplant_error.argtypes, lib.hicgen_cplant_error.restype = [], ctypes.c_char_p
     return lib
+
+
+def _raise(what: str):
+    """A MuJoCo error inside the C, as the bindings raise it (the runner ends the run with it, its log kept)."""
+    raise mujoco.FatalError(f"{library().hicgen_cplant_error().decode(errors='replace')} (in {what}, hicgen/sim/cplant.c)")
 
 
 def enabled() -> bool:
@@ -116,17 +118,31 @@ def enabled() -> bool:
     return v == "c"
 
 
+def refusal(model: mujoco.MjModel, ids, obj_body: int) -> str | None:
+    """Why the C does not apply to this model (the Python path then runs), or None: where its results would
+    not be the Python path's."""
+    if obj_body != ids.obj_body:
+        return f"the object's pose body {obj_body} is not its mass body {ids.obj_body}"
+    if not ids.table_axes_world:
+        return "the table's axes are not the world's (numpy's rotation products there are not reproduced in C)"
+    if model.nbody > MAX_LINKS:
+        return f"{model.nbody} bodies, more than the C's per-link table holds ({MAX_LINKS})"
+    if model.nflex:
+        return "the model has flex objects (their contacts have no geom pair)"
+    if np.any(model.geom_gap > 0):
+        return "a geom has a gap (contacts outside the constraint set, which twin.contact_sums does not read)"
+    return None
+
+
 class CPlant:
     """The C functions bound to one model and data (TwinPlant makes one per reset): physics_steps(n, normal),
-    truth_head(t, out) -> table normal; out is a float64 array of 15 (plant.TRUTH_SCALARS) written in place."""
+    truth_head(t, out_address) -> table normal (writes plant.TRUTH_SCALARS float64s at out_address),
+    table_normal(), tick_function(...). A MuJoCo error inside them raises mujoco.FatalError."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, ids, obj_body: int, ws_R_b, b_p_ws):
-        if obj_body != ids.obj_body:
-            raise ValueError(f"cplant: the object's pose body {obj_body} is not its mass body {ids.obj_body}")
-        if not ids.table_axes_world:  # the tilted table's numpy products are not reproduced in C
-            raise ValueError("cplant: the table's axes are not the world's; use the Python path (HICGEN_PLANT=python)")
-        if model.nbody > MAX_LINKS:
-            raise ValueError(f"cplant: {model.nbody} bodies, more than the C's per-link table holds ({MAX_LINKS})")
+        why = refusal(model, ids, obj_body)
+        if why:
+            raise ValueError(f"cplant: {why}; the Python path applies (HICGEN_PLANT=python)")
         ng = model.ngeom
         kind = np.zeros((ng, ng), np.int8)
         link = np.zeros((ng, ng), np.intc)
@@ -136,32 +152,63 @@ class CPlant:
                     kind[g1, g2] = int(k)
                 elif k is not None:
                     kind[g1, g2], link[g1, g2] = 3, k
-        self._keep = (kind, link, np.ascontiguousarray(ws_R_b, float), np.ascontiguousarray(b_p_ws, float))
+        R, p = np.ascontiguousarray(ws_R_b, float), np.ascontiguousarray(b_p_ws, float)
         self.ids = _Ids(ng, ids.obj_body, ids.obj_dof, int(ids.efc_direct), ids.mu, ids.r_yaw, ids.g_n,
-                        kind.ctypes.data, link.ctypes.data, self._keep[2].ctypes.data, self._keep[3].ctypes.data)
-        self._keep += (model, data)  # the addresses below live as long as these objects
-        self._m, self._d = model._address, data._address
+                        kind.ctypes.data, link.ctypes.data, R.ctypes.data, p.ctypes.data)
+        self._out = ctypes.c_double()
+        # every address handed to the C lives as long as this object: the arrays, the model and the data
+        self._keep = (kind, link, R, p, model, data)
+        self.model, self.data = model, data
+        self._ticks: dict[int, tuple] = {}
         lib = library()
-        m, d, p = model._address, data._address, ctypes.addressof(self.ids)
-        steps, head, normal = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal
-        self.physics_steps = lambda n, table_normal=None: steps(m, d, n, table_normal is not None,
-                                                                0.0 if table_normal is None else table_normal, p)
-        self.truth_head = lambda t, out_address: head(m, d, p, t, out_address)
-        self.table_normal = lambda: normal(m, d, p)
+        m, d, ip, out = model._address, data._address, ctypes.addressof(self.ids), ctypes.addressof(self._out)
+        self._m, self._d, self._ip = m, d, ip
+        steps, head, normal, result = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal, self._out
+
+        def physics_steps(n: int, table_normal=None) -> None:
+            if steps(m, d, n, table_normal is not None, 0.0 if table_normal is None else table_normal, ip):
+                _raise("the physics steps")
+
+        def truth_head(t: float, out_address: int) -> float:
+            if head(m, d, ip, t, out_address, out):
+                _raise("the truth's contact sums")
+            return result.value
+
+        def table_normal() -> float:
+            if normal(m, d, ip, out):
+                _raise("the table normal")
+            return result.value
+
+        self.physics_steps, self.truth_head, self.table_normal = physics_steps, truth_head, table_normal
 
     def tick_function(self, fast, n: int, qadr, tau_lo, tau_hi, decimation: int, e_body: int, tracked):
-        """(tick(hic, phase, t, row_address) -> status, tau_applied): hicgen_tick bound to the controller runtime of
-        `fast` (hicgen.controller.FastStep) and this plant; tau_applied is the array the C writes the applied torque
-        to."""
+        """(tick(hic, phase, t, row_address), tau_applied): hicgen_tick bound to the controller runtime of `fast`
+        (hicgen.controller.FastStep) and this plant, made once per runtime and limits; tau_applied is the array the
+        C writes the applied torque to."""
         h = fast.handles
         if h["abi"] != RUNTIME_ABI:
             raise ValueError(f"cplant: the controller's runtime ABI is {h['abi']}, hicgen_tick (hicgen/sim/cplant.c) calls "
                              f"ABI {RUNTIME_ABI}'s step functions: update it with the runtime's signatures")
-        keep = [np.ascontiguousarray(qadr, np.intc), np.ascontiguousarray(tau_lo, float),
-                np.ascontiguousarray(tau_hi, float), np.zeros(n), np.ascontiguousarray(tracked, np.intc)]
-        spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
-                         h["diag"], h["latched_at"], h["ws_F_at"], h["x_at"], n, *(a.ctypes.data for a in keep[:4]),
-                         decimation, e_body, len(keep[4]), keep[4].ctypes.data)
-        self._keep += (spec, keep, fast)
-        fn, m, d, p, sp = library().hicgen_tick, self._m, self._d, ctypes.addressof(self.ids), ctypes.addressof(spec)
-        return (lambda hic, phase, t, row: fn(m, d, p, sp, hic, phase, t, row)), keep[3]
+        if not (n == len(fast.q) == len(fast.tau) == self.model.nu == len(tau_lo) == len(tau_hi) == len(qadr)):
+            raise ValueError(f"cplant: {n} joints, but the runtime has {len(fast.q)}, the model {self.model.nu} "
+                             f"actuators and the limits {len(tau_lo)}, {len(tau_hi)} entries")
+        arrays = (np.array(qadr, np.intc), np.array(tau_lo, float), np.array(tau_hi, float), np.array(tracked, np.intc))
+        key = (id(fast), decimation, e_body, *(a.tobytes() for a in arrays))
+        if key not in self._ticks:
+            qa, lo, hi, tr = arrays
+            ta = np.zeros(n)
+            spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
+                             h["diag"], h["latched_at"], h["ws_F_at"], h["x_at"], n, qa.ctypes.data, lo.ctypes.data,
+                             hi.ctypes.data, ta.ctypes.data, decimation, e_body, len(tr), tr.ctypes.data)
+            st = ctypes.c_uint32()
+            fn, m, d, ip, sp, sa = library().hicgen_tick, self._m, self._d, self._ip, ctypes.addressof(spec), \
+                ctypes.addressof(st)
+
+            def tick(hic: bool, phase: int, t: float, row: int) -> int:
+                if fn(m, d, ip, sp, hic, phase, t, row, sa):
+                    _raise("the tick")
+                return st.value
+
+            self._ticks[key] = (tick, ta, (spec, st, arrays, ta, fast))  # the last: what the addresses point into
+        tick, ta, _ = self._ticks[key]
+        return tick, ta

@@ -154,6 +154,7 @@ class TwinPlant:
         self._vs = slice(int(self.dofadr[0]), int(self.dofadr[0]) + n) if np.array_equal(
             self.dofadr, np.arange(self.dofadr[0], self.dofadr[0] + n)) else self.dofadr
         self.perturbations = tuple(params.perturbations)
+        self._use_c = cplant.enabled()  # decided once per plant (HICGEN_PLANT), applied at each reset
         self.reset(np.zeros(len(self.qadr)))
 
     # --- Plant ---------------------------------------------------------------------------------
@@ -175,9 +176,10 @@ class TwinPlant:
             d.xpos[self.e_body], d.xmat[self.e_body], *(d.xpos[bid] for bid in self.bodies.values()))
         self._ids = twin._ids(self.model)
         # the physics steps and the truth's head in C (hicgen/sim/cplant.c, the same bits as the Python below)
-        # where it applies: a table whose axes are the world's; HICGEN_PLANT=python: the Python throughout
+        # where it applies (cplant.refusal: e.g. a table whose axes are the world's); HICGEN_PLANT=python at the
+        # plant's construction: the Python throughout
         self._c = cplant.CPlant(self.model, d, self._ids, self.obj, self.ws_R_b, self.b_p_ws) \
-            if cplant.enabled() and self._ids.table_axes_world else None
+            if self._use_c and cplant.refusal(self.model, self._ids, self.obj) is None else None
         self.c_truth = self._c is not None
         self.data.qpos[self.qadr] = q0
         mujoco.mj_forward(self.model, self.data)
@@ -214,15 +216,24 @@ class TwinPlant:
         if self._c is None or self.perturbations:
             return None
         n = len(self.qadr)
-        if log.width != 18 + 3 * n + 3 + 6 + 24 + 12 + 3 * len(self.bodies):
-            raise AssertionError(f"fused_tick: a log row of {log.width} values is not the one hicgen_tick writes")
-        fn, ta = self._c.tick_function(stepper.fast, n, self.qadr, self.tau_lo, self.tau_hi, self.decimation,
-                                       self.e_body, list(self.bodies.values()))
+        # the row hicgen_tick writes: [phase, status, latched, the truth's head, q, tau, ws_F, x, ref, q_true, b_p_E,
+        # b_R_E, b_p_<tracked>...]: the log's columns must be these, in this order, of these sizes
+        sizes = dict(phase=1, status=1, latched=1, t=1, F_hand_object=1, F_hand_table=1, F_object_table=1,
+                     F_links_table=1, F_hand_object_ws=3, F_hand_table_ws=3, object_ws=4, q=n, tau=n, ws_F=3, x=6,
+                     ref=24, q_true=n, b_p_E=3, b_R_E=9, **{f"b_p_{b}": 3 for b in self.bodies})
+        got = [(name, b - a) for name, (a, b) in log.offsets.items()]
+        if got != list(sizes.items()) or log.width != sum(sizes.values()):
+            raise AssertionError(f"fused_tick: the log row {got} is not the one hicgen_tick writes {list(sizes.items())}")
+        c = self._c
+        fn, ta = c.tick_function(stepper.fast, n, self.qadr, self.tau_lo, self.tau_hi, self.decimation, self.e_body,
+                                 list(self.bodies.values()))
         row = log.row_address
 
         def tick(hic: bool, phase: int) -> None:
+            if self._c is not c:  # a reset made a new model and data: this tick's addresses are the old ones
+                raise RuntimeError("TwinPlant.fused_tick: the plant was reset after this tick was made")
             fn(hic, phase, self.t, row())
-            self.tau, self._table_normal = ta, None
+            self.tau, self._table_normal = ta, None  # tau: the array the C writes (Truth takes a copy)
             self.k += 1
             self.t = self.k * self.control_dt
         return tick
