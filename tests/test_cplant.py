@@ -369,3 +369,24 @@ def test_models_the_c_would_read_otherwise_are_refused(robot):
     assert "gap" in cplant.refusal(gap, twin._ids(gap), plant.obj)
     assert "axes" in cplant.refusal(plant.model, dataclasses.replace(ids, table_axes_world=False), plant.obj)
     assert "body" in cplant.refusal(plant.model, ids, plant.obj + 1)
+
+
+@pytest.mark.parametrize("name", ["lwr4plus", "panda", "ur5"])
+def test_the_runtime_functions_hicgen_tick_calls_have_the_signatures_it_calls_them_with(name):
+    """hicgen_tick calls <P>_step_hic(c, q, w, ref, tau), <P>_step_approach(c, q, w or NULL, tau) and
+    <P>_get_diagnostics(c, d) through pointers (cplant.c's typedefs): the generated headers declare exactly those,
+    at the ABI cplant.py checks, so a changed signature fails here before a run calls it wrongly."""
+    import json
+    import re
+
+    from conftest import ROOT
+
+    gen = ROOT / "generated" / name
+    header = " ".join((gen / f"{name}.h").read_text().split())
+    q, P = r"\[\d+\]", re.escape(name)
+    assert re.search(rf"uint32_t {P}_step_hic\({P}_controller \*c, const double q{q}, const double w_meas\[6\], "
+                     rf"const {P}_hic_ref \*ref, double tau{q}\);", header)
+    assert re.search(rf"uint32_t {P}_step_approach\({P}_controller \*c, const double q{q}, const double \*w_meas, "
+                     rf"double tau{q}\);", header)
+    assert re.search(rf"void {P}_get_diagnostics\(const {P}_controller \*c, {P}_diagnostics \*d\);", header)
+    assert json.loads((gen / "manifest.json").read_text())["abi_version"] == cplant.RUNTIME_ABI
