@@ -15,7 +15,9 @@ exerts on the object in ws axes (contact-frame forces as mj_contactForce gives t
 efc_force for elliptic cones; the frame's normal points from geom1 to geom2 and the force acts on
 geom2 along it). Ids, mu and r are resolved once per model (a weak-keyed cache).
 Cost on this machine with 4 pad contacts: physics_step ~ mj_step + 7 us (+ 2 us with the table normal of a
-contact_forces taken at the same state, as TwinPlant does), contact_forces ~ 15 us.
+contact_forces taken at the same state, as TwinPlant does), contact_forces ~ 15 us. TwinPlant runs the same
+arithmetic in C (hicgen/sim/cplant.c: physics_steps, table_normal_force, contact_sums, bit for bit); these
+functions are its reference (tests/test_cplant.py) and the path of the cases the C refuses.
 
 Contact stiffness (measure_contact_stiffness, hand pressing the object with known forces 5..20 N, E
 height at rest): k_e = 1.47e4 N/m, linear to 1e-4, the same at dt = 1 ms and 0.5 ms (a stiff rubber
