@@ -251,16 +251,53 @@ def test_a_task_run_through_the_fused_tick_is_the_python_run_bit_for_bit(robot, 
     assert c.result.status == "completed" and c.result.log.arrays().F_hand_object.max() > 1.0
 
 
-def test_a_perturbed_plant_runs_its_hooks_in_python(robot, monkeypatch):
-    """Perturbations are Python hooks on the measurement and the torque: no fused tick, and the run is the
-    Python path's."""
-    from hicgen.sim.perturb import QGlitch
+class _TorqueScale:
+    """A perturbation on the torque (duck-typed, without the base class: it cannot say it acts on the torque)."""
 
-    plant = PlantParams(scene=scene_of_geometry(robot.cfg.task.geometry), perturbations=(QGlitch(t=2.5, joint=3, value=0.01),))
+    def on_reset(self, plant):
+        pass
+
+    def on_measure(self, plant, m):
+        return m
+
+    def on_apply(self, plant, tau):
+        return 0.9 * np.asarray(tau)
+
+
+@pytest.mark.parametrize("kind", ["measurement", "torque", "after_phase_torque"])
+def test_a_perturbed_run_is_the_python_run_and_torque_hooks_are_not_fused(robot, monkeypatch, kind):
+    """Hooks on the measurement run in plant.read, as on the Python path: those runs keep the fused tick. A hook
+    on the torque (on_apply) is Python inside the tick: those runs take the Python tick. Either way the run is
+    the Python path's, bit for bit."""
+    from hicgen.sim.perturb import FTBiasDrift, QGlitch
+    from hicgen.tasks.faults import AfterPhase
+
+    hooks = {"measurement": (QGlitch(t=2.5, joint=3, value=0.01), FTBiasDrift(rate=(0.5, 0, 0, 0, 0, 0))),
+             "torque": (QGlitch(t=2.5, joint=3, value=0.01), _TorqueScale()),
+             "after_phase_torque": (AfterPhase(_WrappedScale(), "approach", 0.5),)}[kind]
+    plant = PlantParams(scene=scene_of_geometry(robot.cfg.task.geometry), perturbations=hooks)
     c, n_fused = _run(robot.cfg, monkeypatch, "c", plant)
     py, _ = _run(robot.cfg, monkeypatch, "python", plant)
-    assert n_fused == 0
+    assert (n_fused == len(c.result.records)) if kind == "measurement" else n_fused == 0
     _same_run(c, py)
+
+
+class _WrappedScale:
+    """A torque hook of the base class, armed by AfterPhase (its t)."""
+
+    t = 0.0
+
+    def on_reset(self, plant):
+        pass
+
+    def on_measure(self, plant, m):
+        return m
+
+    def on_apply(self, plant, tau):
+        return np.asarray(tau) * (0.9 if plant.t >= self.t else 1.0)
+
+    def acts_on_torque(self):
+        return True
 
 
 def test_the_fused_tick_equals_the_python_tick_with_the_torque_clamped(pressing_pair):

@@ -35,6 +35,11 @@ class Perturbation:
     def on_apply(self, plant, tau):
         return tau
 
+    def acts_on_torque(self) -> bool:
+        """Whether on_apply may change the torque (TwinPlant's fused C tick applies it without the hook, so it
+        runs only where no perturbation does)."""
+        return type(self).on_apply is not Perturbation.on_apply
+
     def __repr__(self) -> str:
         fields = {k: v for k, v in vars(self).items() if not k.startswith("_")}
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in fields.items())})"

@@ -212,8 +212,9 @@ class TwinPlant:
         """tick(hic, phase) for hicgen.tasks.runner: the controller step of stepper (its runtime's buffers hold the
         measurement and the reference), the torque applied, log's next row (RunLog.record_plant_c's) and step(),
         in one call of C (hicgen/sim/cplant.c's hicgen_tick), the same bits; None where that does not apply (the
-        Python path, or perturbations, whose hooks are Python)."""
-        if self._c is None or self.perturbations:
+        Python path, or a perturbation acting on the torque: its on_apply hook is Python; those on the measurement
+        run in read(), as on the Python path)."""
+        if self._c is None or any(getattr(p, "acts_on_torque", lambda: True)() for p in self.perturbations):
             return None
         n = len(self.qadr)
         # the row hicgen_tick writes: [phase, status, latched, the truth's head, q, tau, ws_F, x, ref, q_true, b_p_E,

@@ -116,6 +116,9 @@ class AfterPhase(Perturbation):
     def on_apply(self, plant, tau):
         return self.inner.on_apply(plant, tau)
 
+    def acts_on_torque(self) -> bool:
+        return self.inner.acts_on_torque()
+
 
 def realize(draws: list[dict]) -> tuple[dict, list[Perturbation]]:
     """(SceneParams changes, plant perturbations) of the drawn perturbations. Measurement hooks run in
