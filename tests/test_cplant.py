@@ -427,3 +427,17 @@ def test_the_runtime_functions_hicgen_tick_calls_have_the_signatures_it_calls_th
                      rf"double tau{q}\);", header)
     assert re.search(rf"void {P}_get_diagnostics\(const {P}_controller \*c, {P}_diagnostics \*d\);", header)
     assert json.loads((gen / "manifest.json").read_text())["abi_version"] == cplant.RUNTIME_ABI
+
+
+def test_the_tick_refuses_joint_counts_that_disagree(pressing_pair):
+    """hicgen_tick copies n values from the runtime's buffers and reads n limits: a count that is not the runtime's,
+    the model's actuators' and the limits' is an error before any copy."""
+    c_plant, _, steppers = pressing_pair
+    n, fast = len(c_plant.qadr), steppers[id(c_plant)].fast
+    args = (c_plant.decimation, c_plant.e_body, list(c_plant.bodies.values()))
+    with pytest.raises(ValueError, match="joints"):
+        c_plant._c.tick_function(fast, n - 1, c_plant.qadr[:-1], c_plant.tau_lo[:-1], c_plant.tau_hi[:-1], *args)
+    with pytest.raises(ValueError, match="joints"):
+        c_plant._c.tick_function(fast, n, c_plant.qadr, c_plant.tau_lo[:-1], c_plant.tau_hi, *args)
+    tick, ta = c_plant._c.tick_function(fast, n, c_plant.qadr, c_plant.tau_lo, c_plant.tau_hi, *args)
+    assert len(ta) == n
