@@ -14,6 +14,7 @@ import pytest
 from conftest import GEN
 from hicgen import load_controller
 from hicgen.sim import cplant, twin
+from hicgen.sim.perturb import Perturbation
 from hicgen.sim.plant import TRUTH_SCALARS, PlantParams, TwinPlant
 from hicgen.tasks.geometry import scene_of_geometry
 from hicgen.tasks.runlog import RunLog
@@ -227,7 +228,13 @@ def _run(cfg, monkeypatch, path, plant=None):
         return f
 
     monkeypatch.setattr(TwinPlant, "fused_tick", counted)
-    o = run_one(Setup.build(cfg, load_controller(GEN)), spec)
+    armed = [h for h in spec.plant.perturbations if hasattr(h, "arm")]  # AfterPhase hooks, armed as campaign.py does
+
+    def progress(rec):
+        for h in armed:
+            h.arm(rec)
+
+    o = run_one(Setup.build(cfg, load_controller(GEN)), spec, progress)
     monkeypatch.undo()
     return o, calls["fused"]
 
@@ -264,40 +271,39 @@ class _TorqueScale:
         return 0.9 * np.asarray(tau)
 
 
-@pytest.mark.parametrize("kind", ["measurement", "torque", "after_phase_torque"])
+@pytest.mark.parametrize("kind", ["measurement", "torque", "after_phase_torque", "after_phase_duck_torque"])
 def test_a_perturbed_run_is_the_python_run_and_torque_hooks_are_not_fused(robot, monkeypatch, kind):
-    """Hooks on the measurement run in plant.read, as on the Python path: those runs keep the fused tick. A hook
-    on the torque (on_apply) is Python inside the tick: those runs take the Python tick. Either way the run is
-    the Python path's, bit for bit."""
-    from hicgen.sim.perturb import FTBiasDrift, QGlitch
+    """Hooks on the measurement run in plant.read, as on the Python path: those runs keep the fused tick (an
+    armed F/T dropout included). A hook on the torque (on_apply) is Python inside the tick: those runs take the
+    Python tick, also behind AfterPhase and when the hook does not say (duck-typed). Either way the run is the
+    Python path's, bit for bit, and a torque hook changes the run (it acted)."""
+    from hicgen.sim.perturb import FTBiasDrift, FTDropout, QGlitch
     from hicgen.tasks.faults import AfterPhase
 
-    hooks = {"measurement": (QGlitch(t=2.5, joint=3, value=0.01), FTBiasDrift(rate=(0.5, 0, 0, 0, 0, 0))),
+    hooks = {"measurement": (QGlitch(t=2.5, joint=3, value=0.01), FTBiasDrift(rate=(0.5, 0, 0, 0, 0, 0)),
+                             AfterPhase(FTDropout(t=0.0, duration=0.2, mode="frozen"), "touch", 0.3)),
              "torque": (QGlitch(t=2.5, joint=3, value=0.01), _TorqueScale()),
-             "after_phase_torque": (AfterPhase(_WrappedScale(), "approach", 0.5),)}[kind]
+             "after_phase_torque": (AfterPhase(_ArmedScale(), "approach", 0.5),),
+             "after_phase_duck_torque": (AfterPhase(_TorqueScale(), "approach", 0.5),)}[kind]
     plant = PlantParams(scene=scene_of_geometry(robot.cfg.task.geometry), perturbations=hooks)
     c, n_fused = _run(robot.cfg, monkeypatch, "c", plant)
     py, _ = _run(robot.cfg, monkeypatch, "python", plant)
     assert (n_fused == len(c.result.records)) if kind == "measurement" else n_fused == 0
     _same_run(c, py)
+    if kind != "measurement":
+        plain, _ = _run(robot.cfg, monkeypatch, "c")
+        assert plain.result.log.rows[:plain.result.log.k].tobytes() != c.result.log.rows[:c.result.log.k].tobytes()
+    if kind == "measurement":
+        assert hooks[2].armed_at is not None  # the dropout was armed, so it acted in the run
 
 
-class _WrappedScale:
-    """A torque hook of the base class, armed by AfterPhase (its t)."""
+class _ArmedScale(Perturbation):
+    """A torque hook of the base class, armed by AfterPhase (its t): acts_on_torque from the base class."""
 
-    t = 0.0
-
-    def on_reset(self, plant):
-        pass
-
-    def on_measure(self, plant, m):
-        return m
+    t = float("inf")
 
     def on_apply(self, plant, tau):
         return np.asarray(tau) * (0.9 if plant.t >= self.t else 1.0)
-
-    def acts_on_torque(self):
-        return True
 
 
 def test_the_fused_tick_equals_the_python_tick_with_the_torque_clamped(pressing_pair):
@@ -441,3 +447,35 @@ def test_the_tick_refuses_joint_counts_that_disagree(pressing_pair):
         c_plant._c.tick_function(fast, n, c_plant.qadr, c_plant.tau_lo[:-1], c_plant.tau_hi, *args)
     tick, ta = c_plant._c.tick_function(fast, n, c_plant.qadr, c_plant.tau_lo, c_plant.tau_hi, *args)
     assert len(ta) == n
+
+
+@pytest.mark.parametrize("which", ["physics_steps", "truth_head", "table_normal", "tick"])
+def test_the_c_functions_hold_their_plant(robot, which):
+    """The functions a CPlant hands out pass raw addresses of its model, data and tables: each holds the CPlant,
+    so those stay alive as long as the function does (a reset of the TwinPlant drops its own reference)."""
+    import gc
+    import weakref
+
+    plant = _plant(robot.cfg)
+    c = plant._c
+    if which == "tick":
+        fn, _ = c.tick_function(Stepper(load_controller(GEN).runtime()).fast, len(plant.qadr), plant.qadr,
+                                plant.tau_lo, plant.tau_hi, plant.decimation, plant.e_body, list(plant.bodies.values()))
+    else:
+        fn = getattr(c, which)
+    alive, data = weakref.ref(c), weakref.ref(c.data)
+    del c  # from here only fn holds the CPlant (its own attributes hold it in a cycle, which gc collects)
+    plant.reset(robot.q_home)
+    gc.collect()
+    assert alive() is not None and data() is not None
+    if which == "physics_steps":
+        fn(2)
+    elif which == "truth_head":
+        out = np.zeros(TRUTH_SCALARS)
+        fn(0.0, out.ctypes.data)
+        assert np.isfinite(out).all()
+    elif which == "table_normal":
+        assert np.isfinite(fn())
+    del fn
+    gc.collect()
+    assert alive() is None

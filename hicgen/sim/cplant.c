@@ -33,19 +33,23 @@ static void guard_on_error(const char* msg) {
 
 const char* hicgen_cplant_error(void) { return guard_message; }
 
-/* the body of an entry point under the error handler: 0, or 1 after a MuJoCo error */
+/* the body of an entry point under the error handler: 0, or 1 after a MuJoCo error; the handler and the jump
+   target of an enclosing call (a MuJoCo callback calling back in) are restored on both paths */
 #define GUARDED(body)                                        \
   do {                                                       \
     jmp_buf jump;                                            \
     void (*previous)(const char*) = mju_user_error;          \
+    jmp_buf* outer = guard_jump;                             \
     if (setjmp(jump)) {                                      \
       mju_user_error = previous;                             \
+      guard_jump = outer;                                    \
       return 1;                                              \
     }                                                        \
     guard_jump = &jump;                                      \
     mju_user_error = guard_on_error;                         \
     body;                                                    \
     mju_user_error = previous;                               \
+    guard_jump = outer;                                      \
     return 0;                                                \
   } while (0)
 

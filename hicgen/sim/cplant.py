@@ -105,8 +105,9 @@ def library() -> ctypes.CDLL:
     return lib
 
 
-def _raise(what: str):
-    """A MuJoCo error inside the C, as the bindings raise it (the runner ends the run with it, its log kept)."""
+def _raise(what: str, owner=None):
+    """A MuJoCo error inside the C, as the bindings raise it (the runner ends the run with it, its log kept);
+    owner: the CPlant of the call (unused: the callers name it so that their closures hold it)."""
     raise mujoco.FatalError(f"{library().hicgen_cplant_error().decode(errors='replace')} (in {what}, hicgen/sim/cplant.c)")
 
 
@@ -165,18 +166,20 @@ class CPlant:
         self._m, self._d, self._ip = m, d, ip
         steps, head, normal, result = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal, self._out
 
+        keep = self  # each function below holds the CPlant: the addresses it passes live as long as it does
+
         def physics_steps(n: int, table_normal=None) -> None:
             if steps(m, d, n, table_normal is not None, 0.0 if table_normal is None else table_normal, ip):
-                _raise("the physics steps")
+                _raise("the physics steps", keep)
 
         def truth_head(t: float, out_address: int) -> float:
             if head(m, d, ip, t, out_address, out):
-                _raise("the truth's contact sums")
+                _raise("the truth's contact sums", keep)
             return result.value
 
         def table_normal() -> float:
             if normal(m, d, ip, out):
-                _raise("the table normal")
+                _raise("the table normal", keep)
             return result.value
 
         self.physics_steps, self.truth_head, self.table_normal = physics_steps, truth_head, table_normal
@@ -204,9 +207,11 @@ class CPlant:
             fn, m, d, ip, sp, sa = library().hicgen_tick, self._m, self._d, self._ip, ctypes.addressof(spec), \
                 ctypes.addressof(st)
 
+            keep = self
+
             def tick(hic: bool, phase: int, t: float, row: int) -> int:
                 if fn(m, d, ip, sp, hic, phase, t, row, sa):
-                    _raise("the tick")
+                    _raise("the tick", keep)
                 return st.value
 
             self._ticks[key] = (tick, ta, (spec, st, arrays, ta, fast))  # the last: what the addresses point into

@@ -116,8 +116,8 @@ class AfterPhase(Perturbation):
     def on_apply(self, plant, tau):
         return self.inner.on_apply(plant, tau)
 
-    def acts_on_torque(self) -> bool:
-        return self.inner.acts_on_torque()
+    def acts_on_torque(self) -> bool:  # a duck-typed inner hook without the method counts as acting
+        return getattr(self.inner, "acts_on_torque", lambda: True)()
 
 
 def realize(draws: list[dict]) -> tuple[dict, list[Perturbation]]:
