@@ -105,9 +105,8 @@ def library() -> ctypes.CDLL:
     return lib
 
 
-def _raise(what: str, owner=None):
-    """A MuJoCo error inside the C, as the bindings raise it (the runner ends the run with it, its log kept);
-    owner: the CPlant of the call (unused: the callers name it so that their closures hold it)."""
+def _raise(what: str):
+    """A MuJoCo error inside the C, as the bindings raise it (the runner ends the run with it, its log kept)."""
     raise mujoco.FatalError(f"{library().hicgen_cplant_error().decode(errors='replace')} (in {what}, hicgen/sim/cplant.c)")
 
 
@@ -158,31 +157,29 @@ class CPlant:
                         kind.ctypes.data, link.ctypes.data, R.ctypes.data, p.ctypes.data)
         self._out = ctypes.c_double()
         # every address handed to the C lives as long as this object: the arrays, the model and the data
-        self._keep = (kind, link, R, p, model, data)
+        self._keep = (kind, link, R, p)
         self.model, self.data = model, data
-        self._ticks: dict[int, tuple] = {}
+        self._ticks: dict[tuple, "_Tick"] = {}
+        self._m, self._d, self._ip = model._address, data._address, ctypes.addressof(self.ids)
+        self._out_p = ctypes.addressof(self._out)
         lib = library()
-        m, d, ip, out = model._address, data._address, ctypes.addressof(self.ids), ctypes.addressof(self._out)
-        self._m, self._d, self._ip = m, d, ip
-        steps, head, normal, result = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal, self._out
+        self._steps, self._head, self._normal = lib.hicgen_physics_steps, lib.hicgen_truth_head, lib.hicgen_table_normal
 
-        keep = self  # each function below holds the CPlant: the addresses it passes live as long as it does
+    # bound methods: each holds the CPlant, so the addresses it passes live as long as the method does
+    def physics_steps(self, n: int, table_normal=None) -> None:
+        if self._steps(self._m, self._d, n, table_normal is not None, 0.0 if table_normal is None else table_normal,
+                       self._ip):
+            _raise("the physics steps")
 
-        def physics_steps(n: int, table_normal=None) -> None:
-            if steps(m, d, n, table_normal is not None, 0.0 if table_normal is None else table_normal, ip):
-                _raise("the physics steps", keep)
+    def truth_head(self, t: float, out_address: int) -> float:
+        if self._head(self._m, self._d, self._ip, t, out_address, self._out_p):
+            _raise("the truth's contact sums")
+        return self._out.value
 
-        def truth_head(t: float, out_address: int) -> float:
-            if head(m, d, ip, t, out_address, out):
-                _raise("the truth's contact sums", keep)
-            return result.value
-
-        def table_normal() -> float:
-            if normal(m, d, ip, out):
-                _raise("the table normal", keep)
-            return result.value
-
-        self.physics_steps, self.truth_head, self.table_normal = physics_steps, truth_head, table_normal
+    def table_normal(self) -> float:
+        if self._normal(self._m, self._d, self._ip, self._out_p):
+            _raise("the table normal")
+        return self._out.value
 
     def tick_function(self, fast, n: int, qadr, tau_lo, tau_hi, decimation: int, e_body: int, tracked):
         """(tick(hic, phase, t, row_address), tau_applied): hicgen_tick bound to the controller runtime of `fast`
@@ -198,22 +195,29 @@ class CPlant:
         arrays = (np.array(qadr, np.intc), np.array(tau_lo, float), np.array(tau_hi, float), np.array(tracked, np.intc))
         key = (id(fast), decimation, e_body, *(a.tobytes() for a in arrays))
         if key not in self._ticks:
-            qa, lo, hi, tr = arrays
-            ta = np.zeros(n)
-            spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
-                             h["diag"], h["latched_at"], h["ws_F_at"], h["x_at"], n, qa.ctypes.data, lo.ctypes.data,
-                             hi.ctypes.data, ta.ctypes.data, decimation, e_body, len(tr), tr.ctypes.data)
-            st = ctypes.c_uint32()
-            fn, m, d, ip, sp, sa = library().hicgen_tick, self._m, self._d, self._ip, ctypes.addressof(spec), \
-                ctypes.addressof(st)
+            self._ticks[key] = _Tick(self, fast, n, *arrays, decimation, e_body)
+        t = self._ticks[key]
+        return t, t.tau_applied
 
-            keep = self
 
-            def tick(hic: bool, phase: int, t: float, row: int) -> int:
-                if fn(m, d, ip, sp, hic, phase, t, row, sa):
-                    _raise("the tick", keep)
-                return st.value
+class _Tick:
+    """hicgen_tick bound to a CPlant and a runtime: tick(hic, phase, t, row_address) -> status. It holds the plant,
+    the runtime's FastStep and the arrays its spec points into."""
 
-            self._ticks[key] = (tick, ta, (spec, st, arrays, ta, fast))  # the last: what the addresses point into
-        tick, ta, _ = self._ticks[key]
-        return tick, ta
+    def __init__(self, plant: CPlant, fast, n: int, qadr, tau_lo, tau_hi, tracked, decimation: int, e_body: int):
+        h = fast.handles
+        self.plant, self.fast, self.arrays = plant, fast, (qadr, tau_lo, tau_hi, tracked)
+        self.tau_applied = np.zeros(n)
+        self.spec = _TickSpec(h["ctrl"], h["hic"], h["approach"], h["get_diag"], h["q"], h["w"], h["ref"], h["tau"],
+                              h["diag"], h["latched_at"], h["ws_F_at"], h["x_at"], n, qadr.ctypes.data,
+                              tau_lo.ctypes.data, tau_hi.ctypes.data, self.tau_applied.ctypes.data, decimation, e_body,
+                              len(tracked), tracked.ctypes.data)
+        self.status = ctypes.c_uint32()
+        self._fn = library().hicgen_tick
+        self._args = (plant._m, plant._d, plant._ip, ctypes.addressof(self.spec))
+        self._status_p = ctypes.addressof(self.status)
+
+    def __call__(self, hic: bool, phase: int, t: float, row: int) -> int:
+        if self._fn(*self._args, hic, phase, t, row, self._status_p):
+            _raise("the tick")
+        return self.status.value

@@ -23,6 +23,13 @@ import numpy as np
 from hicgen.sim import twin
 
 
+def acts_on_torque(hook) -> bool:
+    """Whether a plant hook may change the torque: its acts_on_torque() if it has one; a hook object without
+    that method (duck-typed) counts as acting."""
+    method = getattr(hook, "acts_on_torque", None)
+    return True if method is None else bool(method())
+
+
 class Perturbation:
     """Base class: every hook is the identity."""
 

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from hicgen.config import ConfigError, RobotConfig
-from hicgen.sim import cplant, twin
+from hicgen.sim import cplant, perturb, twin
 from hicgen.sim.sensor import FTSensor, SensorParams
 
 
@@ -214,7 +214,7 @@ class TwinPlant:
         in one call of C (hicgen/sim/cplant.c's hicgen_tick), the same bits; None where that does not apply (the
         Python path, or a perturbation acting on the torque: its on_apply hook is Python; those on the measurement
         run in read(), as on the Python path)."""
-        if self._c is None or any(getattr(p, "acts_on_torque", lambda: True)() for p in self.perturbations):
+        if self._c is None or any(perturb.acts_on_torque(p) for p in self.perturbations):
             return None
         n = len(self.qadr)
         # the row hicgen_tick writes: [phase, status, latched, the truth's head, q, tau, ws_F, x, ref, q_true, b_p_E,

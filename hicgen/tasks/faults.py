@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from hicgen.sim import perturb
 from hicgen.sim.perturb import (ExtraLatency, FTBiasDrift, FTDropout, FTNoiseScale, PayloadError, Perturbation,
                                 QGlitch, QNoise)
 
@@ -116,8 +117,8 @@ class AfterPhase(Perturbation):
     def on_apply(self, plant, tau):
         return self.inner.on_apply(plant, tau)
 
-    def acts_on_torque(self) -> bool:  # a duck-typed inner hook without the method counts as acting
-        return getattr(self.inner, "acts_on_torque", lambda: True)()
+    def acts_on_torque(self) -> bool:
+        return perturb.acts_on_torque(self.inner)
 
 
 def realize(draws: list[dict]) -> tuple[dict, list[Perturbation]]:

@@ -64,13 +64,13 @@ class RunLog:
         self._truth = np.empty(self.width - self.tail + TRUTH_SCALARS)  # a flattened Truth (record)
         self.k = 0
         self.rows = np.zeros((capacity, self.width))
-        self._head0 = self.rows.__array_interface__["data"][0] + 3 * 8  # row 0's truth head (record_plant_c)
+        self._base = self.rows.__array_interface__["data"][0]  # the rows' address (row_address)
 
     def _row(self) -> np.ndarray:
         k = self.k
         if k == len(self.rows):
             self.rows = np.concatenate([self.rows, np.zeros_like(self.rows)])
-            self._head0 = self.rows.__array_interface__["data"][0] + 3 * 8
+            self._base = self.rows.__array_interface__["data"][0]
         self.k = k + 1
         return self.rows[k]
 
@@ -96,14 +96,15 @@ class RunLog:
     def row_address(self) -> int:
         """The address of a new row (C writes it: hicgen.sim.plant.TwinPlant.fused_tick)."""
         self._row()
-        return self._head0 - 3 * 8 + (self.k - 1) * self.width * 8
+        return self._base + (self.k - 1) * self.width * 8
 
     def record_plant_c(self, phase: int, m, tau, status: int, latched: int, ws_F, x, ref, plant) -> None:
         """record_plant() for a plant whose truth head is written by C straight into the row (plant.c_truth:
         hicgen.sim.plant.TwinPlant.write_truth_head); the same row."""
-        row = self._row()
+        address = self.row_address()
+        row = self.rows[self.k - 1]
         row[0:3] = (phase, status, latched)
-        views = plant.write_truth_head(self._head0 + (self.k - 1) * self.width * 8)
+        views = plant.write_truth_head(address + 3 * 8)  # after phase, status, latched
         np.concatenate((m.q, tau, ws_F, x, ref) + views, out=row[self.scalars:])
 
     def arrays(self) -> "LogData":
