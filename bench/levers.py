@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
-from hicgen.codegen import vtrig
+from hicgen.codegen import dense, vtrig
 from hicgen.codegen.cfix import guard_arithmetic, internalize_helpers, mark_unused_parameters
 from hicgen.exporter import chain
 from hicgen.symbolic import derivation, euler, hic_law, linalg, null_space
@@ -92,9 +92,12 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "posture task: J_S B^-1 gamma_0 = J_S qdd_null (was: a forward substitution of gamma_0 = B qdd_null)",
           "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)",
           "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time; the body written from the SX "
-          "instructions, pointers read once, depth-first (hicgen/codegen/vtrig.py, emit.py; were scalar SX in casadi's C)"]
-INLINE_TRIG = len(LEVERS) - 1  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
-VTRIG = len(LEVERS)  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
+          "instructions, pointers read once, depth-first (hicgen/codegen/vtrig.py, emit.py; were scalar SX in casadi's C)",
+          "the dense end (LDL^T of B, Y, W, the Gram product, the raised LDL^T, solve, tau) four lanes at a time, its "
+          "inputs through copysign(x, x) (hicgen/codegen/dense.py; was scalar)"]
+INLINE_TRIG = len(LEVERS) - 2  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
+VTRIG = len(LEVERS) - 1  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
+DENSE = len(LEVERS)  # the lever of hicgen/codegen/dense.py: the graph with hic_law.opaque, its C front + kernel
 
 
 @contextlib.contextmanager
@@ -102,9 +105,11 @@ def _levers(k: int):
     """The law with the first k levers on."""
     saved = [(euler, "wrap"), (hic_law, "wrap"), (null_space, "wrap"), (derivation, "min_of"),
              (euler, "branchless_max"), (euler.RateMap, "of_R"), (linalg, "reciprocal"), (euler, "reciprocal"),
-             (hic_law, "tip_first"), (hic_law, "lambda_S_factor"), (null_space, "gamma_0_posture")]
+             (hic_law, "tip_first"), (hic_law, "lambda_S_factor"), (null_space, "gamma_0_posture"), (hic_law, "opaque")]
     old = [(m, a, m.__dict__[a]) for m, a in saved]
     try:
+        if k < DENSE:  # the barrier is the dense kernel's: before it, the law's dense end as casadi simplifies it
+            hic_law.opaque = lambda x: x
         if k < 2:
             euler.wrap = hic_law.wrap = null_space.wrap = _old_wrap
         if k < 3:
@@ -155,7 +160,7 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca
     out, cores = [], {}
     generic = _chain_dir(robot, Path(primitives_dir), tmp, generic_J=True)
     for k in range(len(LEVERS) + 1):
-        with _levers(min(k, VTRIG - 1)):
+        with _levers(k if k == DENSE else min(k, VTRIG - 1)):
             d = Derivation(robot, generic if k < 5 else primitives_dir, prefix=f"lever{k}_", inline_trig=k >= INLINE_TRIG)
             d.prims = Primitives(generic if k < 5 else primitives_dir, source="chain" if k >= 1 else "pinocchio")
             f = d.hic_tau()
@@ -163,7 +168,11 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca
             if k == VTRIG:
                 core, hoisted = d.core("hic_tau")
                 cores[f.name()] = vtrig.core_spec(f, core, hoisted)
-    with _without_fallback():
+            elif k == DENSE:
+                front, hoisted = d.hic_front()
+                tail = dense.tail(f, front, robot.n, 6, robot.cfg.null_space.task == "elbow")
+                cores[f.name()] = vtrig.core_spec(f, front, hoisted, tail)
+    with _without_fallback(), _levers(VTRIG - 1):  # compiled as casadi writes it: no barrier
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out, cores
 

@@ -14,6 +14,7 @@ from conftest import cpu_has_v3
 from hicgen import runtime_spec
 from hicgen.codegen.generate import selftest_cases
 from hicgen.controller import Controller, ProvenanceError
+from hicgen.symbolic import euler
 
 
 @pytest.mark.parametrize("opt", [None, ("-O2", "-DHICGEN_NO_CPU_CLONES"), ("-O2", "-DHICGEN_SCALAR_TRIG"), ("-O0",)],
@@ -67,7 +68,10 @@ def test_a_law_of_another_generation_is_refused_at_init(shipped, tmp_path, monke
     law = gen / f"{P}_law.c"
     src = law.read_text()
     core = src.index("HICGEN_INLINE int casadi_f", src.index("#define HICGEN_CPU_CLONES"))
-    m = re.compile(r"(?<![\w.])0\.(\d{4,})\b").search(src, src.index("{", core))
+    # the first literal of the body that is a model constant (wrap's 1 / 2 pi is not: a small change of it
+    # leaves the wrapped angles of the test's inputs as they are)
+    m = next(m for m in re.compile(r"(?<![\w.])0\.(\d{4,})\b").finditer(src, src.index("{", core))
+             if float(m.group(0)) != 1.0 / euler.TWO_PI)
     digits = m.group(1)
     if edit == "digit":
         law.write_text(src[:m.start(1)] + digits[:3] + str((int(digits[3]) + 5) % 10) + digits[4:] + src[m.end(1):])

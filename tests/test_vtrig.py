@@ -73,7 +73,9 @@ def test_every_function_computes_the_joint_sincos_first_and_the_cores_stay_priva
     header = (ctrl.gen_dir / f"{prefix}_law.h").read_text()
     for name, spec in ctrl.manifest["functions"].items():
         body = vtrig.bodies(law)[spec["c_name"]]
-        text = law[law.index(f"static int {body}("):]
+        # hic_tau's body takes the dense kernel's width (vtrig._dense_wrapper): its gather is in {body}_wide
+        head = f"HICGEN_INLINE int {body}_wide(" if name == "hic_tau" else f"static int {body}("
+        text = law[law.index(head):]
         text = text[:text.index("\n}\n")]
         gathered = [int(k) for k in re.findall(r"x\[\d+\] = arg\[0\] \? arg\[0\]\[(\d+)\] : 0;  /\* q\[\1\] \*/", text)]
         assert gathered == sorted(set(gathered)) and gathered, (name, gathered)  # joint angles, in order

@@ -60,7 +60,7 @@ typedef struct {
   const casadi_real *arg[21];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[198];
+  casadi_real w[201];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -682,19 +682,19 @@ const char *lwr4plus_param_info(int i, size_t *offset, int *size, const double *
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (lwr4plus_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 201)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 201)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 201)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 201)
     return HICGEN_WORK_SIZE;
   if (lwr4plus_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 21 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 201)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -712,7 +712,7 @@ static void derive(state_t *s) {
 /* The law's self-test: each law function on one set of inputs (hicgen/codegen/generate.py selftest_cases),
  * its outputs against the .casadi graph's, computed at generation by casadi's VM, as exact doubles. */
 static const double selftest_in_hic_tau_[73] = { 0x1.0130362259640p-6, -0x1.50faae45e0de0p-3, 0x1.2f929e65c02e4p-2, 0x1.729dee313d5d2p-1, -0x1.3060310990a46p-1, -0x1.a298462749304p-2, -0x1.15c0ed37f6670p-1, 0x1.c4fddc91a58b8p-1, 0x1.6e821dcd2fd34p-2, 0x1.7742805cf8942p-2, -0x1.814e5afbc39f3p-6, -0x1.6add948b08931p-2, -0x1.4bdf1a683273dp-2, -0x1.5a9ce9a0548adp-2, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.204fcdc430736p-1, 0x1.5f912851e8cf5p-3, 0x1.c262d3889a2aep-1, -0x1.db188eb3638fap-3, 0x1.14ef460772edep-1, -0x1.53694582cca8cp-6, -0x1.6cce41a2ca638p-1, 0x1.bc11edd09d9b5p-1, 0x1.39b5a7d58b70bp-2, 0x1.fb343d2d43166p-4, -0x1.643be2480dbb2p-4, -0x1.09462cec4ef01p-4, 0x1.a6a846740a7f5p-4, -0x1.ce6fa6d9295d1p-5, -0x1.2e9b1c10a88e9p-1, 0x1.778dc5991ff0ap-2, -0x1.36393459befa9p-1, -0x1.4717190597fc2p-1, 0x1.eed1e8a0aa0d3p-3, -0x1.12e712063a78fp-2, 0x1.02f3606136c26p-1, -0x1.5989182afbe41p-5, 0x1.444a0a9973553p-3, -0x1.a47313ab573fap-2, 0x1.7d99d967537b0p-3, -0x1.d508c5ada6ad4p-3, 0x1.4503904af983ap-3, 0x1.ec7e45d207411p-3, 0x1.b98d6ce50fbbep-2, 0x1.2519ab7aa8520p-1, -0x1.c01f5a23022bdp-2, -0x1.582253382aff0p-1, 0x1.6958abb0739d2p-2, 0x1.4d6bb5b48f4edp-2, -0x1.d6c18c6d66a5ep-3, -0x1.234e73471fa82p-3, -0x1.44e951c9d37abp-3, -0x1.27bd9deb879b2p+0, 0x1.344143753a4dep-2, -0x1.37c7591bf9f21p-7, 0x1.2c390b11ae335p-1, 0x1.b9d13bc6eef02p-5, -0x1.1499a1b8a2356p-1, 0x1.075d8bb1a3e72p-3, -0x1.0026ad1aea801p-3, 0x1.85036026a3e0fp-2, -0x1.da7652bfef2a0p-5, 0x1.441261d73b06ep-2, -0x1.83333dade0034p-4, -0x1.9657f6ea314f6p-3, 0x1.2b94bf4de3f7ep-10, -0x1.9a94833e73bfep-2, -0x1.a3917fe69a4a0p-1, 0x1.0c6f7a0b5ed8dp-20, 0x1.0624dd2f1a9fcp-10, 0x1.999999999999ap-5 };
-static const double selftest_out_hic_tau_[31] = { -0x1.0338e05bfbc30p-3, -0x1.95aa66a941c52p+1, 0x1.a044f8d4a99f6p-3, 0x1.f920db5bf97c8p-1, 0x1.05d04b3112f24p+0, 0x1.ae0448a7b2026p-4, 0x1.a5031d053dff9p-1, 0x1.4c5bebef84ca0p-5, 0x1.805ba99e0edbap-4, 0x1.f6bc81c42ca88p-1, 0x1.d736edc29c6fbp+0, -0x1.2214dbcdbb33ep-1, -0x1.f53e3bda527bep+0, -0x1.700de9535d159p-2, 0x1.3e5d1b3bd9bfap-1, 0x1.63b9e7f4a35f6p-3, 0x1.9e054e2087bfep-1, 0x1.06caca239a5a3p-1, -0x1.67457062f0104p-5, 0x1.af1a6f6368ed6p-2, -0x1.537b4d4b02f46p-3, -0x1.fdca7c29634a8p-1, 0x1.788a0b0782b55p+0, -0x1.25ece8aee9c90p-1, 0x1.23dc633ebfac9p+0, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.66970bd8ce37ep-2, 0x1.afffecf26284bp-1, 0x1.7e40c4a90e7bdp-1 };
+static const double selftest_out_hic_tau_[31] = { -0x1.0338e05bfbc34p-3, -0x1.95aa66a941c52p+1, 0x1.a044f8d4a99f6p-3, 0x1.f920db5bf97c6p-1, 0x1.05d04b3112f24p+0, 0x1.ae0448a7b2024p-4, 0x1.a5031d053dff9p-1, 0x1.4c5bebef84ca0p-5, 0x1.805ba99e0edbap-4, 0x1.f6bc81c42ca88p-1, 0x1.d736edc29c6fbp+0, -0x1.2214dbcdbb33ep-1, -0x1.f53e3bda527bep+0, -0x1.700de9535d159p-2, 0x1.3e5d1b3bd9bfap-1, 0x1.63b9e7f4a35f6p-3, 0x1.9e054e2087bfep-1, 0x1.06caca239a5a3p-1, -0x1.67457062f0104p-5, 0x1.af1a6f6368ed6p-2, -0x1.537b4d4b02f46p-3, -0x1.fdca7c29634a8p-1, 0x1.788a0b0782b55p+0, -0x1.25ece8aee9c90p-1, 0x1.23dc633ebfac9p+0, 0x1.57b55288744b8p-3, -0x1.ca44c5764ba7ap-3, 0x1.0956d6032424ep-3, 0x1.66970bd8ce37ep-2, 0x1.afffecf26284bp-1, 0x1.7e40c4a90e7bdp-1 };
 static const double selftest_in_approach_tau_[49] = { 0x1.318e51121d340p-2, 0x1.fa4641fe7dee2p-1, -0x1.09142de5cff28p-1, 0x1.33bb84d694c68p-3, 0x1.bc267d27eb70cp-2, 0x1.fbe0bfb98fb9ep-1, 0x1.d1de73556915ap-1, 0x1.277f1c59d0f83p+0, -0x1.da47520e117cfp-4, 0x1.9c0b894d7deb8p-7, 0x1.e1de7d33a0ae0p-2, -0x1.32f2ff8547826p-5, -0x1.82f1d481534f0p-1, -0x1.5ad2d3294f0f7p-6, 0x1.de07cb69c03edp-2, 0x1.9a63e2af61782p-4, -0x1.a9d2f35394372p-4, 0x1.79433f2b4003ap-4, -0x1.9dc1318430c3ap-2, 0x1.039176ce98d07p-1, -0x1.64610a8ec05a4p-1, -0x1.1a0cd59120db4p-2, 0x1.0bd58381dc6a8p-1, -0x1.4c20e328a2e01p-2, -0x1.6b500eff5d740p-1, 0x1.8a535d3547941p-4, -0x1.ac6bc1128f95bp-1, -0x1.1bfcec18f1262p-3, -0x1.f3a895b63181bp-2, -0x1.63e8954ae5602p-2, 0x1.8f433f7101c3ep-3, 0x1.fb0f2a13a3c93p-2, 0x1.d578fd0acd041p-1, 0x1.b4c4299f1bb6fp-5, -0x1.3de8abf400f51p-4, -0x1.0d9cb235a5758p-1, -0x1.2954984bfdf57p+0, 0x1.2a9fd7829a9fep-1, -0x1.d65ebeb08fa57p-3, 0x1.77771bbb23ff9p-5, -0x1.ee7e8fd92cf64p-3, -0x1.6bf53fc186d50p-2, 0x1.1fb13854a72b4p-1, 0x1.d7b552fa76e1ep-1, 0x1.3c77254034e41p-5, 0x1.6a4d9aaf4d72ep-1, 0x1.30a0ed1132b16p-2, 0x1.c81c47f5c8330p-2, -0x1.54fb8470d70adp+0 };
 static const double selftest_out_approach_tau_[7] = { -0x1.152959b6d94e7p+2, 0x1.17ade3213b1d3p+1, 0x1.45ff19d006354p-4, -0x1.cdfca9c801ae8p+0, -0x1.4636b9239762ap-3, 0x1.53eb7cd6a1c20p-2, 0x1.df010689a3d6bp-8 };
 static const double selftest_in_ft_wrench_[23] = { -0x1.19b8d7de233a2p-1, -0x1.68b1d14644608p-1, -0x1.a76bb596708acp-1, -0x1.82096284f1f2cp-1, -0x1.0c2e063785eb4p-2, -0x1.55361709a1c3ap-1, 0x1.0bfbd72d5d4fcp-1, 0x1.13f79c3878878p-2, 0x1.1ffcd750a35afp-1, -0x1.00e52199e8bdfp-3, 0x1.28680da9e58f4p-1, -0x1.3c3c58fcc76dbp-2, -0x1.952f5c1fc85cap-2, 0x1.3b81d40e50590p-2, 0x1.f85d06aec22f8p-3, -0x1.d019973589797p-1, 0x1.8b5f8d3411276p-3, 0x1.1f143b846cd82p-5, -0x1.39fe6f85d8d55p-1, 0x1.75357e068440fp-1, -0x1.8af23c07184bfp-1, 0x1.c5c8ea80dca63p-6, 0x1.67eec1157e8fep-3 };
@@ -726,7 +726,7 @@ uint32_t lwr4plus_law_selftest(double *max_err) {
   const casadi_real *arg[21];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[198];
+  casadi_real w[201];
   double out[31], err = 0.0, e;
   int exact = 1, i;
   FPU_ENTER;  /* the law as the steps run it */
@@ -1347,4 +1347,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "a4b6cc07f535827410b09f72470f4a2d"; }
+const char *lwr4plus_build_id(void) { return "5c098012de59340ad7a7c036400a6eea"; }

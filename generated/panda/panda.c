@@ -60,7 +60,7 @@ typedef struct {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[215];
+  casadi_real w[222];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -678,19 +678,19 @@ const char *panda_param_info(int i, size_t *offset, int *size, const double **lo
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (panda_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 215)
+      sz_iw > 1 || sz_w > 222)
     return HICGEN_WORK_SIZE;
   if (panda_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 215)
+      sz_iw > 1 || sz_w > 222)
     return HICGEN_WORK_SIZE;
   if (panda_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 215)
+      sz_iw > 1 || sz_w > 222)
     return HICGEN_WORK_SIZE;
   if (panda_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 215)
+      sz_iw > 1 || sz_w > 222)
     return HICGEN_WORK_SIZE;
   if (panda_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 215)
+      sz_iw > 1 || sz_w > 222)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -722,7 +722,7 @@ uint32_t panda_law_selftest(double *max_err) {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[215];
+  casadi_real w[222];
   double out[31], err = 0.0, e;
   int exact = 1, i;
   FPU_ENTER;  /* the law as the steps run it */
@@ -1339,4 +1339,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 4u; }
-const char *panda_build_id(void) { return "fe742731c9f448465aa0cac49e017edc"; }
+const char *panda_build_id(void) { return "b3cce43353d879511db97612117c3583"; }

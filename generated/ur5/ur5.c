@@ -60,7 +60,7 @@ typedef struct {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[198];
+  casadi_real w[202];
 } state_t;
 
 /* compile-time checks (C99): the public storage holds the state, casadi_real is double */
@@ -668,19 +668,19 @@ const char *ur5_param_info(int i, size_t *offset, int *size, const double **lowe
 static uint32_t check_work(void) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   if (ur5_hic_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 202)
     return HICGEN_WORK_SIZE;
   if (ur5_approach_tau_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 202)
     return HICGEN_WORK_SIZE;
   if (ur5_ft_wrench_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 202)
     return HICGEN_WORK_SIZE;
   if (ur5_ft_gravity_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 202)
     return HICGEN_WORK_SIZE;
   if (ur5_forward_kinematics_work(&sz_arg, &sz_res, &sz_iw, &sz_w) != 0 || sz_arg > 19 || sz_res > 8 ||
-      sz_iw > 1 || sz_w > 198)
+      sz_iw > 1 || sz_w > 202)
     return HICGEN_WORK_SIZE;
   return 0;
 }
@@ -712,7 +712,7 @@ uint32_t ur5_law_selftest(double *max_err) {
   const casadi_real *arg[19];
   casadi_real *res[8];
   casadi_int iw[1];
-  casadi_real w[198];
+  casadi_real w[202];
   double out[30], err = 0.0, e;
   int exact = 1, i;
   FPU_ENTER;  /* the law as the steps run it */
@@ -1329,4 +1329,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 4u; }
-const char *ur5_build_id(void) { return "ae2065e12aa299fcacbd99d2b55a2a9a"; }
+const char *ur5_build_id(void) { return "86445b1da266f5807ce55f08c664c1b1"; }

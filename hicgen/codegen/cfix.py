@@ -81,23 +81,26 @@ def guard_arithmetic(source: str) -> str:
     return source[:at] + GUARD + source[at:]
 
 
-CLONES_MACRO = """/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
+CLONES_CONDITION = ("defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && "
+                    "!defined(HICGEN_NO_CPU_CLONES)")
+CLONES_MACRO = f"""/* hicgen: one body per CPU level, chosen when the library is loaded (hicgen/codegen/cfix.py) */
+#if {CLONES_CONDITION}
 #define HICGEN_CPU_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define HICGEN_CPU_CLONES
 #endif
 """
 _BODY = re.compile(r"^static int (casadi_f\d+)\(", re.M)
+_FIRST = re.compile(r"^(?:HICGEN_CPU_CLONES static int casadi_f\d+\(|HICGEN_INLINE int casadi_f\d+_wide\()", re.M)
 
 
 def clone_for_cpus(source: str) -> str:
     """Mark every casadi function body HICGEN_CPU_CLONES (defined once, before the first)."""
-    first = _BODY.search(source)
-    if first is None:
+    if _BODY.search(source) is None:
         raise ValueError("cfix.clone_for_cpus: no casadi function body (static int casadi_fN) in the source")
     marked = _BODY.sub(r"HICGEN_CPU_CLONES static int \1(", source)
-    i = first.start()
+    # the macro before the first body, or before the first clones of a body (vtrig's dense wrapper)
+    i = _FIRST.search(marked).start()
     above = marked.rfind("\n", 0, i - 1) + 1  # casadi's `/* name:(inputs)->(outputs) */` line stays on its body
     if marked.startswith("/* ", above) and marked[above:i].rstrip().endswith("*/"):
         i = above

@@ -111,7 +111,10 @@ def graph(f: ca.Function):
             if after_atan2[k]:
                 raise ValueError(f"emit: {f.name()}: an atan2 depends on another (they are computed together)")
             atan2.append(k)
-        elif op not in (_BIN.keys() | _UN.keys() | {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}):
+        elif op == ca.OP_COPYSIGN and len(set(d)) != 1:
+            raise ValueError(f"emit: {f.name()}: copysign of two values has no C form here (copysign(x, x) is "
+                             "hic_law.opaque, a copy)")
+        elif op not in (_BIN.keys() | _UN.keys() | {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_COPYSIGN}):
             raise ValueError(f"emit: {f.name()}: operation {op} has no C form here")
         if op != ca.OP_OUTPUT:
             cur[i_out[0]] = k
@@ -135,12 +138,16 @@ def order(ins, deps, atan2, reorder: bool = True) -> list[int]:
     return first + ([-1] if atan2 else []) + rest
 
 
-def body(f: ca.Function, reorder: bool | None = None) -> list[str]:
+def body(f: ca.Function, reorder: bool | None = None, tail=None) -> list[str]:
     """The statements of f's body (after its head line), ending with `return 0;`. reorder: write it in
     `schedule`'s order; by default where f has an atan2 batch (hic_tau, forward_kinematics): on hic_tau it
     saves 26-105 x86 instructions per call and 1-3 % time, but approach_tau (no atan2) took 15 % more time in
     that order than in casadi's, at the same instruction count (gcc does not schedule before it allocates
-    registers on x86, and the depth-first order puts dependent operations back to back)."""
+    registers on x86, and the depth-first order puts dependent operations back to back).
+
+    tail: a dense.Tail when f is the front of a public function (hic_tau): f's outputs go where the tail says
+    (the public function's outputs, or the kernel's arrays), the public function's output pointers and the
+    inputs the kernel reads are declared, and the kernel's statements follow the front's."""
     ins, deps, atan2 = graph(f)
     order_ = order(ins, deps, atan2, bool(atan2) if reorder is None else reorder)
     last: dict[int, int] = {}  # value -> position of its last use in `order_`
@@ -177,10 +184,16 @@ def body(f: ca.Function, reorder: bool | None = None) -> list[str]:
         if op == ca.OP_OUTPUT:
             release(pos, d)
             outputs.add(i_out[0])
-            return [f"  r{i_out[0]}[{i_out[1]}]={value[d[0]]};"]
+            target = f"r{i_out[0]}[{i_out[1]}]" if tail is None else tail.lvalues[i_out[0]][i_out[1]]
+            return [f"  {target}={value[d[0]]};"]
         if op == ca.OP_INPUT:
             inputs.add(i_in[0])
             expr = f"x{i_in[0]}[{i_in[1]}]"
+        elif op == ca.OP_COPYSIGN:  # copysign(x, x) = x: hic_law.opaque, a barrier to casadi's simplifier only
+            if last.get(d[0]) == pos:  # x dies here: the value keeps x's name (no statement)
+                value[k] = value[d[0]]
+                return []
+            expr = value[d[0]]
         elif op in _BIN:
             expr = _BIN[op].format(a=value[d[0]], b=value[d[1]])
         else:
@@ -205,15 +218,22 @@ def body(f: ca.Function, reorder: bool | None = None) -> list[str]:
             value[a] = f"tt[{j}]"
         out += [f"  ty[{j}]=0.; tx[{j}]=1.;  /* padding lane */" for j in range(len(atan2), lanes)]
         out.append(f"  for (i = 0; i < {lanes}; i += HICGEN_TRIG_LANES) hicgen_atan2(ty + i, tx + i, tt + i);")
+    if tail is not None:
+        inputs |= tail.inputs
+        outputs = set(tail.res_nnz)
+        out += tail.lines
+    nnz_in = f.nnz_in
+    nnz_out = f.nnz_out if tail is None else tail.res_nnz.__getitem__
     names = [f"a{i}" for i in range(slots)]
     decls = [f"  casadi_real {', '.join(names[i:i + 12])};" for i in range(0, len(names), 12)]
     # each input's pointer read once, a NULL one pointing at zeros (casadi's `arg[i] ? arg[i][j] : 0`): no
     # test and branch per entry read (~2 x86 instructions each, and the branches split the body into blocks)
-    zeros = max((f.nnz_in(i) for i in inputs), default=0)
+    zeros = max((nnz_in(i) for i in inputs), default=0)
     decls += [f"  static const casadi_real zeros[{zeros}] = {{0}};"] if inputs else []
     decls += [f"  const casadi_real* x{i} = arg[{i}] ? arg[{i}] : zeros;" for i in sorted(inputs)]
     # each output's pointer read once, a NULL one pointing at a scratch array the results are dropped into
-    sink = max((f.nnz_out(i) for i in outputs), default=0)
+    sink = max((nnz_out(i) for i in outputs), default=0)
     decls += [f"  casadi_real sink[{sink}];"] if outputs else []
     decls += [f"  casadi_real* r{i} = res[{i}] ? res[{i}] : sink;" for i in sorted(outputs)]
+    decls += tail.decls if tail is not None else []
     return decls + (["  int i;"] if atan2 else []) + out + ["  return 0;"]

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from hicgen import __version__, runtime_spec
-from hicgen.codegen import install, vtrig
+from hicgen.codegen import dense, install, vtrig
 from hicgen.codegen.cfix import clone_for_cpus, guard_arithmetic, internalize_helpers, mark_unused_parameters
 from hicgen.robot import Robot
 from hicgen.scene import write_scene
@@ -165,10 +165,14 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
             cg.add(f)
         cores = {}
         for k, f in named.items():  # the bodies that the public functions call, after their vectorized sincos
-            core, hoisted = deriv.core(k)
+            # hic_tau: its front, then the dense kernel (hicgen/codegen/dense.py)
+            core, hoisted = deriv.hic_front() if k == "hic_tau" else deriv.core(k)
+            tail = dense.tail(f, core, robot.n, 6, null_task == "elbow") if k == "hic_tau" else None
             if hoisted:
-                cores[f.name()] = vtrig.core_spec(f, core, hoisted)
+                cores[f.name()] = vtrig.core_spec(f, core, hoisted, tail)
                 cg.add(core)
+            elif tail is not None:
+                raise RuntimeError(f"{f.name()}: the dense kernel needs the front's hoisted joint sincos")
         cg.generate(str(tmp) + os.sep)
         law_c, law_h = vtrig.wrap((tmp / f"{law}.c").read_text(), (tmp / f"{law}.h").read_text(), cores)
         law_c = guard_arithmetic(internalize_helpers(mark_unused_parameters(law_c)))

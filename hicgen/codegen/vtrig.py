@@ -122,17 +122,22 @@ HICGEN_INLINE void hicgen_atan2(const casadi_real* y_in, const casadi_real* x_in
 """
 
 
-def check_core(f, core) -> None:
-    """The core runs in the public function's work arrays (the runtime sizes them from the public function)."""
-    if core.sz_res() > f.sz_res() or core.sz_iw() > f.sz_iw() or core.sz_w() > f.sz_w():
+def check_core(f, core, tail=None) -> None:
+    """The core runs in the public function's work arrays (the runtime sizes them from the public function);
+    a front with a dense tail (hicgen/codegen/dense.py) writes only the public function's outputs."""
+    if tail is None and (core.sz_res() > f.sz_res() or core.sz_iw() > f.sz_iw() or core.sz_w() > f.sz_w()):
         raise RuntimeError(f"vtrig: {core.name()} needs more work memory than {f.name()}")
+    # a front's body is emit.py's and the kernel's: locals only, no casadi work array
+    if tail is not None and set(tail.res_nnz) != set(range(f.n_out())):
+        raise RuntimeError(f"vtrig: the tail of {core.name()} does not write the outputs of {f.name()}")
 
 
-def core_spec(f, core, hoisted) -> dict:
-    """The `cores` entry of `wrap` for public function f and its core (elementary.lower(..., hoist=True))."""
-    check_core(f, core)
+def core_spec(f, core, hoisted, tail=None) -> dict:
+    """The `cores` entry of `wrap` for public function f and its core (elementary.lower(..., hoist=True));
+    tail: the core is f's front, followed by that dense kernel (emit.body)."""
+    check_core(f, core, tail)
     return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(), input_names=f.name_in(),
-                function=core)
+                function=core, tail=tail)
 
 
 def _horner(var: str, coeffs) -> str:
@@ -143,9 +148,10 @@ def _horner(var: str, coeffs) -> str:
     return acc
 
 
-def prelude(sincos: bool = True, atan2: bool = True) -> str:
+def prelude(sincos: bool = True, atan2: bool = True, dense: bool = False) -> str:
     """The C of hicgen_sincos and hicgen_atan2 (those asked for: an unused static function is an error under
-    -Werror), their constants those of hicgen/symbolic/elementary.py."""
+    -Werror), their constants those of hicgen/symbolic/elementary.py; dense: the macros of the dense kernel
+    (hicgen/codegen/dense.py)."""
     consts = dict(TINY=el.TINY, X_MAX=el.X_MAX, INV_PIO2=el._INV_PIO2, SHIFT=el.ROUND_SHIFT, NSHIFT=-el.ROUND_SHIFT,
                   P1=el._P1, P2=el._P2, P2T=el._P2T, **{f"S{i}": v for i, v in enumerate(el._S)},
                   **{f"C{i}": v for i, v in enumerate(el._C)})
@@ -159,7 +165,7 @@ def prelude(sincos: bool = True, atan2: bool = True) -> str:
             + (text[atan2_at + len("@ATAN2@"):] if atan2 else ""))
     if "@" in text:
         raise AssertionError("vtrig: a constant of the prelude is not filled in")
-    return text
+    return text + (_WIDE_PRELUDE if dense else "")
 
 
 _EXPORT = re.compile(r"^CASADI_SYMBOL_EXPORT int (\w+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
@@ -182,9 +188,54 @@ def _function_span(source: str, head: str) -> tuple[int, int]:
     return i, j
 
 
+_ARGS = "const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem"
+_WIDE_PRELUDE = """/* hicgen: hic_tau's dense end (hicgen/codegen/dense.py) runs four lanes wide where the body is compiled
+   for AVX (the AVX2 clone, or a build for an AVX target); elsewhere one lane: a 256-bit GNU vector in SSE2
+   or NEON is two halves, and gcc builds its broadcasts through the stack (store-forwarding stalls) */
+#if HICGEN_TRIG_LANES == 4 && defined(__AVX__)
+#define HICGEN_DENSE_WIDE 1
+#else
+#define HICGEN_DENSE_WIDE 0
+#endif
+#define HICGEN_COPY1(d, s, n) (*(d) = *(s))
+"""
+
+
+def _dense_wrapper(body: str, head: str, lines: list[str], core_body: str) -> str:
+    """The public function of a core with a dense tail: its body (gather, sincos, the core) as an inlined
+    function of the kernel's width, and two clones chosen when the library is loaded (an ifunc, as
+    target_clones makes them): the AVX2 one runs the kernel four lanes wide, the generic one as
+    HICGEN_DENSE_WIDE says. Without clones, one body as HICGEN_DENSE_WIDE says."""
+    from hicgen.codegen.cfix import CLONES_CONDITION
+
+    call = f"  return {core_body}(a, res, iw, w, mem);"
+    if lines[-3:] != [call, "}", ""]:
+        raise AssertionError(f"vtrig: the wrapper of {body} does not end with the core's call")
+    inner = [f"HICGEN_INLINE int {body}_wide({_ARGS}, int hicgen_wide) {{", *lines[1:-3],
+             f"  return {core_body}(a, res, iw, w, mem, hicgen_wide);", "}"]
+    return "\n".join([
+        *inner,
+        f"#if {CLONES_CONDITION}",
+        f"__attribute__((target(\"avx2\"))) static int {body}_avx2({_ARGS}) {{",
+        f"  return {body}_wide(arg, res, iw, w, mem, 1);", "}",
+        f"static int {body}_default({_ARGS}) {{",
+        f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);", "}",
+        f"static int (*{body}_resolve(void))({_ARGS}) {{",
+        "  __builtin_cpu_init();",
+        f"  return __builtin_cpu_supports(\"avx2\") ? {body}_avx2 : {body}_default;", "}",
+        f"static __attribute__((ifunc(\"{body}_resolve\"))) int {body}({_ARGS});",
+        "#else",
+        f"static int {body}({_ARGS}) {{",
+        f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);", "}",
+        "#endif",
+        "",
+    ])
+
+
 def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: list[tuple[int, int]],
-            input_names: list[str]) -> str:
-    """The public function's new body: gather the hoisted inputs into lanes, hicgen_sincos, then the core."""
+            input_names: list[str], dense: bool = False) -> str:
+    """The public function's new body: gather the hoisted inputs into lanes, hicgen_sincos, then the core
+    (dense: the core takes the dense kernel's width, see _dense_wrapper)."""
     m = len(hoisted)
     if m == 0:
         raise ValueError(f"vtrig: {body} hoists no input (a function without joint sincos is not wrapped)")
@@ -193,7 +244,7 @@ def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: lis
     gathered += [f"  x[{j}] = 0;  /* padding lane */" for j in range(m, lanes)]
     args = [f"  a[{i}] = arg[{i}];" for i in range(n_in)] + [f"  a[{n_in}] = s;", f"  a[{n_in + 1}] = c;"]
     args += [f"  a[{i}] = 0;" for i in range(n_in + 2, core_sz_arg)]
-    return "\n".join([
+    lines = [
         _BODY_HEAD.format(body=body),
         f"  casadi_real x[{lanes}], s[{lanes}], c[{lanes}];",
         f"  const casadi_real* a[{core_sz_arg}];",
@@ -204,7 +255,13 @@ def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: lis
         f"  return {core_body}(a, res, iw, w, mem);",
         "}",
         "",
-    ])
+    ]
+    return _dense_wrapper(body, lines[0], lines, core_body) if dense else "\n".join(lines)
+
+
+def _core_head(core_body: str, dense: bool) -> str:
+    """A core's head, inlined; a core with a dense tail takes the kernel's width (emit.body's hicgen_wide)."""
+    return f"HICGEN_INLINE int {core_body}({_ARGS}{', int hicgen_wide' if dense else ''})"
 
 
 def _drop_api(source: str, header: str, name: str) -> tuple[str, str]:
@@ -231,7 +288,8 @@ def _drop_unused_sparsities(source: str) -> str:
     """Remove casadi's sparsity arrays (casadi_sN) that only the removed core APIs used."""
     for name in re.findall(r"^static const casadi_int (casadi_s\d+)\[", source, re.M):
         if len(re.findall(rf"\b{name}\b", source)) == 2:  # its #define and its definition
-            source = re.sub(rf"^(#define {name} .*|static const casadi_int {name}\[.*)\n", "", source, flags=re.M)
+            # the definition may run over several lines (a sparsity of many nonzeros), to its "};"
+            source = re.sub(rf"^(#define {name} .*|static const casadi_int {name}\[[^;]*;)\n", "", source, flags=re.M)
     return source
 
 
@@ -251,25 +309,28 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
             raise ValueError(f"vtrig: {name} or its core {spec['core']} is not in the generated source")
         body, core_body = found[name], found[spec["core"]]
         i, j = _function_span(source, _BODY_HEAD.format(body=body))
+        dense = spec.get("tail") is not None
         source = source[:i] + wrapper(body, core_body, spec["n_in"], spec["core_sz_arg"], spec["hoisted"],
-                                      spec["input_names"]) + source[j:]
+                                      spec["input_names"], dense) + source[j:]
         head = _BODY_HEAD.format(body=core_body)
         if head not in source:
             raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
-        source = source.replace(head, "HICGEN_INLINE " + head[len("static "):])
+        inline_head = _core_head(core_body, dense) + " {"
+        source = source.replace(head, inline_head)
         # emit.py writes every core's body: the atan2 batch if any, each input and output pointer read once
-        i = source.index("HICGEN_INLINE " + head[len("static "):])
+        i = source.index(inline_head)
         i = source.index("\n", i) + 1  # the body after its head line
         j = source.index("\n}\n", i)
-        source = source[:i] + "\n".join(emit.body(spec["function"])) + source[j:]
+        source = source[:i] + "\n".join(emit.body(spec["function"], tail=spec.get("tail"))) + source[j:]
         source, header = _drop_api(source, header, spec["core"])
     source = _drop_unused_sparsities(source)
     # the prelude before the first casadi function body (the helpers and constants precede it)
-    first = re.search(r"^(?:HICGEN_INLINE |static )int casadi_f\d+\(", source, re.M).start()
+    first = re.search(r"^(?:HICGEN_INLINE |static )int casadi_f\d+(?:_wide)?\(", source, re.M).start()
     comment = source.rfind("\n/* ", 0, first)
     at = comment + 1 if comment != -1 and source.count("\n", comment + 1, first) == 1 else first
-    declarations = "".join(f"HICGEN_INLINE {_BODY_HEAD.format(body=found[spec['core']])[len('static '):-2]};\n"
+    declarations = "".join(f"{_core_head(found[spec['core']], spec.get('tail') is not None)};\n"
                            for spec in cores.values())
-    kernels = prelude(sincos="hicgen_sincos(" in source, atan2="hicgen_atan2(" in source)
+    kernels = prelude(sincos="hicgen_sincos(" in source, atan2="hicgen_atan2(" in source,
+                      dense=any(spec.get("tail") is not None for spec in cores.values()))
     source = source[:at] + kernels + "\n" + declarations + "\n" + source[at:]
     return source, header

@@ -93,6 +93,11 @@ class Derivation:
         pivot under the pivot_bound input (the runtime's pivot_min) by mu_fallback as it factors, i.e. it
         factors J_S B^-1 J_S^T + E, E >= 0 diagonal on the short pivots only (docs/law.md, "Damping");
         pivot_min is the smallest pivot as computed."""
+        i, out, blocks, _ = self._hic()
+        return i, out, blocks
+
+    def _hic(self):
+        """hic_graph's (inputs, outputs, blocks), and the ports of the law's front (see hic_front)."""
         i = _symbols(hic_inputs(self.null_task), self.n)
         q, qd, frames = flush_tiny(i["q"]), flush_tiny(i["qd"]), self.cfg.frames
         op = operational_space.operational_state(self.prims, frames, self.ws_R_b, self.b_p_ws, q, qd, i["cos_min"])
@@ -102,17 +107,32 @@ class Derivation:
         b_p_E, _ = self.prims.pose(frames.end_effector, q)
         B = self.prims.M_arm(q)
         gamma_0, cos_theta_null, Binv_gamma_0 = self._gamma_0(i, q, qd, B, b_p_E)
-        B_factor = hic_law.joint_space_factor(B)
         b_J_S = self.prims.J(frames.sensor, q)
-        _, W, Lambda_factor, d_raw = hic_law.lambda_S_factor(b_J_S, B_factor, i["pivot_bound"], i["mu_fallback"])
+        ports = hic_law.dense_ports(B, b_J_S, self._h(q, qd, arm=True), op, a, gamma_0, Binv_gamma_0)
+        tau, B_factor, Lambda_factor, d_raw = hic_law.dense_end(ports, i["w_S"], i["pivot_bound"], i["mu_fallback"])
         pivot_min = min_of(d_raw)
-        tau = hic_law.inner_loop_tau(self._h(q, qd, arm=True), b_J_S, B_factor, W, Lambda_factor, i["w_S"], op, a,
-                                     gamma_0, Binv_gamma_0)
         out = dict(tau=tau, x=op.x, xd=op.xd, a_cmd=a, ws_F=ws_F, pivot_min=pivot_min, cos_theta=op.cos_theta,
                    cos_theta_null=cos_theta_null)
         blocks = dict(Phi=op.x[3:6], T=op.rates.T(), J_A=op.A @ b_J_S, Jdot_A_qdot=op.Jdot_A_qdot, a_cmd=a,
                       gamma_0=gamma_0, tau=tau, **hic_law.inner_loop_blocks(b_J_S, B_factor, op, Lambda_factor))
-        return i, out, blocks
+        ports["dense_A"] = ca.tril(ports["dense_A"])  # the front writes the lower triangle (the factor reads it)
+        return i, out, blocks, ports
+
+    def hic_front(self):
+        """(front core, hoisted): hic_tau up to its dense end, for the generated C (hicgen/codegen/dense.py):
+        its outputs but tau and pivot_min, then the dense kernel's inputs: dense_A = the lower triangle of
+        P B P^T, dense_J = b_J_S, dense_hg = h + gamma_0, dense_rhs = the right-hand side of the 6x6 solve
+        (elbow task: before J_S B^-1 gamma_0 is subtracted) and, elbow task only, dense_g = P gamma_0. Lowered
+        as `core` lowers hic_tau (hoisted sin and cos, atan2 kept)."""
+        if not self.inline_trig:
+            raise ValueError("Derivation.hic_front: the front is the written-out law's (inline_trig=True)")
+        i, out, _, ports = self._hic()
+        # the schedule (emit.schedule) walks the last output first: the public outputs' operations come first,
+        # then the ports' in the order the kernel reads them (P B P^T, J_S, then the right-hand side, h + gamma_0)
+        order = ["dense_hg", "dense_g", "dense_rhs", "dense_J", "dense_A"]
+        outs = {k: ports[k] for k in order if k in ports} | {k: v for k, v in out.items() if k not in ("tau", "pivot_min")}
+        raw = _function(self.prefix + "hic_front", i, outs, self.cse, inline_trig=False)
+        return elementary.lower(raw, self.cse, hoist=True, keep_atan2=True)
 
     def hic_tau(self) -> ca.Function:
         i, out, _ = self.hic_graph()

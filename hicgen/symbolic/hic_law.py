@@ -40,21 +40,45 @@ def lambda_S_factor(b_J_S, B_factor, pivot_bound=None, pivot_value=None):
     return Y, W, (L, d), d_raw
 
 
-def inner_loop_tau(h, b_J_S, B_factor, W, Lambda_factor, w_S, op, a, gamma_0, Binv_gamma_0=None):
-    """tau = h + J_S^T (Lambda_A a - Lambda_A Jdot_A qdot + w_S) + (I - J_S^T Jbar_S^T) gamma_0.
+def opaque(x):
+    """x, entry by entry, as copysign(x, x): the identity (NaN and the sign of zero included) that casadi does
+    not simplify through. The law's dense end takes its inputs through it, so casadi's simplifier cannot fold
+    their structure into it (it re-associates constant factors: (c y) k -> (c k) y where c y is an entry of B
+    and k the tip pivot's reciprocal, a constant) and the graph computes what the generated C's dense kernel
+    computes, operation for operation (hicgen/codegen/dense.py); emit.py writes it as a copy."""
+    return ca.copysign(x, x)
+
+
+def dense_ports(B, b_J_S, h, op, a, gamma_0, Binv_gamma_0=None) -> dict:
+    """The inputs of the law's dense end (dense_end), each through `opaque`: dense_A = P B P^T, dense_J = J_S,
+    dense_hg = h + gamma_0 and dense_rhs, the right-hand side of the 6x6 solve, A^-1 (a - Jdot_A qdot) -
+    J_S B^-1 gamma_0 when the null-space task knows B^-1 gamma_0 (the posture task: J_S (B^-1 gamma_0), no
+    substitution), else its first term and dense_g = P gamma_0 (the dense end forms J_S B^-1 gamma_0)."""
+    out = dict(dense_A=opaque(tip_first(tip_first(B).T).T), dense_J=opaque(b_J_S), dense_hg=opaque(h + gamma_0))
+    if Binv_gamma_0 is None:
+        out.update(dense_rhs=opaque(op.A_inv_times(a - op.Jdot_A_qdot)), dense_g=opaque(tip_first(gamma_0)))
+    else:
+        out.update(dense_rhs=opaque(op.A_inv_times(a - op.Jdot_A_qdot) - b_J_S @ Binv_gamma_0))
+    return out
+
+
+def dense_end(ports, w_S, pivot_bound=None, pivot_value=None):
+    """tau = h + J_S^T (Lambda_A a - Lambda_A Jdot_A qdot + w_S) + (I - J_S^T Jbar_S^T) gamma_0 from dense_ports.
 
     With J_A = A J_S: Lambda_A = Lambda_S A^-1, Lambda_S^-1 = J_S B^-1 J_S^T (its damped factorization);
     one 6x6 LDL^T serves both terms: tau = h + gamma_0 + J_S^T (w_S + Lambda_S (A^-1 (a - Jdot_A qdot) -
     J_S B^-1 gamma_0)). With P B P^T = L_B D_B L_B^T and Y = L_B^-1 P J_S^T: J_S B^-1 J_S^T = Y^T D_B^-1 Y
-    (upper triangle once) and J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 P gamma_0: forward substitutions only;
-    or J_S (B^-1 gamma_0) when the null-space task knows B^-1 gamma_0 (the posture task: no substitution)."""
-    if Binv_gamma_0 is None:
-        JBinv_gamma_0 = W.T @ ldl_forward(B_factor[0], tip_first(gamma_0))
-    else:
-        JBinv_gamma_0 = b_J_S @ Binv_gamma_0
-    rhs = op.A_inv_times(a - op.Jdot_A_qdot) - JBinv_gamma_0
+    (upper triangle once) and J_S B^-1 gamma_0 = Y^T D_B^-1 L_B^-1 P gamma_0: forward substitutions only.
+    Returns (tau, B_factor, Lambda_factor, d_raw): (L_B, d_B) = ldl(P B P^T), the factor of Lambda_S^-1 as
+    lambda_S_factor gives it."""
+    J = ports["dense_J"]
+    B_factor = ldl(ports["dense_A"])
+    _, W, Lambda_factor, d_raw = lambda_S_factor(J, B_factor, pivot_bound, pivot_value)
+    rhs = ports["dense_rhs"]
+    if "dense_g" in ports:
+        rhs = rhs - W.T @ ldl_forward(B_factor[0], ports["dense_g"])
     wrench = ldl_solve(*Lambda_factor, rhs)
-    return h + gamma_0 + b_J_S.T @ (w_S + wrench)
+    return ports["dense_hg"] + J.T @ (w_S + wrench), B_factor, Lambda_factor, d_raw
 
 
 def inner_loop_blocks(b_J_S, B_factor, op, Lambda_factor):
