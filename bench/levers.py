@@ -93,8 +93,9 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "sin, cos, atan2 written out in SX (were libm sincos/atan2 calls)",
           "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time; the body written from the SX "
           "instructions, pointers read once, depth-first (hicgen/codegen/vtrig.py, emit.py; were scalar SX in casadi's C)",
-          "the dense end (LDL^T of B, Y, W, the Gram product, the raised LDL^T, solve, tau) four lanes at a time, its "
-          "inputs through copysign(x, x) (hicgen/codegen/dense.py; was scalar)"]
+          "the dense end (LDL^T of B, Y, W, the Gram product, the raised LDL^T, solve, tau) as a kernel after the law's "
+          "front, its inputs through copysign(x, x) (hicgen/codegen/dense.py); in this generic body one lane wide (the "
+          "AVX2 clone's four lanes: the default build above)"]
 INLINE_TRIG = len(LEVERS) - 2  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
 VTRIG = len(LEVERS) - 1  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
 DENSE = len(LEVERS)  # the lever of hicgen/codegen/dense.py: the graph with hic_law.opaque, its C front + kernel
@@ -208,7 +209,10 @@ def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn:
         wrapped, _ = vtrig.wrap(src.read_text(), (build / "levers.h").read_text(), cores)
         src.write_text(guard_arithmetic(internalize_helpers(mark_unused_parameters(wrapped))))
         so = build / "liblevers.so"
-        subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-shared", "-o", str(so), str(src), "-lm"], check=True)
+        # every row one generic body: no CPU clones (the dense lever would otherwise dispatch its AVX2 clone,
+        # four lanes wide, against generic rows; its AVX2 figure is the main table's default build)
+        subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-DHICGEN_NO_CPU_CLONES", "-shared", "-o", str(so), str(src),
+                        "-lm"], check=True)
         inputs = tmp / "states.f64"
         np.concatenate([np.concatenate([np.ravel(kw[k]).astype(float) for k in keys]) for kw in states]).tofile(inputs)
         K = str(len(states))

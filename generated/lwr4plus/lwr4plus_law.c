@@ -261,7 +261,7 @@ static int casadi_f0_default(const casadi_real** arg, casadi_real** res, casadi_
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   return casadi_f0_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);
 }
-static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+__attribute__((no_sanitize("address", "undefined"))) static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx2") ? casadi_f0_avx2 : casadi_f0_default;
 }
@@ -3270,7 +3270,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 0, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3288,7 +3288,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 4, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3306,7 +3306,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY(hk_G + 8 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 8, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3324,7 +3324,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 12, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3342,7 +3342,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY(hk_G + 16 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 16, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3360,7 +3360,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 20, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3378,7 +3378,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY(hk_G + 24 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 24, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3396,7 +3396,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 28, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3414,7 +3414,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 36, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3432,7 +3432,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[45]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[53]));
-    HICGEN_COPY(hk_G + 40 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 44, &v, sizeof v);
   }
   casadi_real hk_LL_acc[8];
   (void)hk_LL_acc;
@@ -4624,7 +4624,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 0, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4642,7 +4642,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 49, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 1, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4660,7 +4660,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 2, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4678,7 +4678,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 3, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4696,7 +4696,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 4, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4714,7 +4714,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 5, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4732,7 +4732,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 49, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 9, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4750,7 +4750,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 10, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4768,7 +4768,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 11, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4786,7 +4786,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 12, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4804,7 +4804,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 13, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4822,7 +4822,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 18, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4840,7 +4840,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 19, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4858,7 +4858,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 20, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4876,7 +4876,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 21, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4894,7 +4894,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 27, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4912,7 +4912,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 28, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4930,7 +4930,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 29, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4948,7 +4948,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY1(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 36, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4966,7 +4966,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY1(hk_G + 32 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 37, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4984,7 +4984,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[45]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[53]));
-    HICGEN_COPY1(hk_G + 40 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 45, &v, sizeof v);
   }
   casadi_real hk_LL_acc[6];
   (void)hk_LL_acc;

@@ -1339,4 +1339,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 4u; }
-const char *panda_build_id(void) { return "b3cce43353d879511db97612117c3583"; }
+const char *panda_build_id(void) { return "6eb325fd907744c3c626f49e9cc4d511"; }

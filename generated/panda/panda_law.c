@@ -259,7 +259,7 @@ static int casadi_f0_default(const casadi_real** arg, casadi_real** res, casadi_
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   return casadi_f0_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);
 }
-static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+__attribute__((no_sanitize("address", "undefined"))) static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx2") ? casadi_f0_avx2 : casadi_f0_default;
 }
@@ -3579,7 +3579,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 0, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3597,7 +3597,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 4, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3615,7 +3615,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY(hk_G + 8 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 8, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3633,7 +3633,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 12, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3651,7 +3651,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY(hk_G + 16 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 16, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3669,7 +3669,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 20, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3687,7 +3687,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY(hk_G + 24 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 24, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3705,7 +3705,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 28, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3723,7 +3723,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 36, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3741,7 +3741,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[45]));
     HICGEN_COPY(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[53]));
-    HICGEN_COPY(hk_G + 40 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 44, &v, sizeof v);
   }
   casadi_real hk_LL_acc[8];
   (void)hk_LL_acc;
@@ -4859,7 +4859,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 48, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 0, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4877,7 +4877,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 49, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 1, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4895,7 +4895,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 2, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4913,7 +4913,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 3, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4931,7 +4931,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 4, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4949,7 +4949,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[40]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[48]));
-    HICGEN_COPY1(hk_G + 0 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 5, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4967,7 +4967,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 49, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 9, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4985,7 +4985,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 10, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5003,7 +5003,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 11, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5021,7 +5021,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 12, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5039,7 +5039,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[41]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[49]));
-    HICGEN_COPY1(hk_G + 8 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 13, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5057,7 +5057,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 50, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 18, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5075,7 +5075,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 19, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5093,7 +5093,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 20, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5111,7 +5111,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[42]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[50]));
-    HICGEN_COPY1(hk_G + 16 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 21, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5129,7 +5129,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 51, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 27, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5147,7 +5147,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 28, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5165,7 +5165,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[43]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[51]));
-    HICGEN_COPY1(hk_G + 24 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 29, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5183,7 +5183,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY1(&u, hk_W + 52, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY1(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 36, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5201,7 +5201,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[44]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[52]));
-    HICGEN_COPY1(hk_G + 32 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 37, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -5219,7 +5219,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[45]));
     HICGEN_COPY1(&u, hk_W + 53, sizeof u);
     v=(v+(u*hk_Y[53]));
-    HICGEN_COPY1(hk_G + 40 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 45, &v, sizeof v);
   }
   casadi_real hk_LL_acc[6];
   (void)hk_LL_acc;

@@ -257,7 +257,7 @@ static int casadi_f0_default(const casadi_real** arg, casadi_real** res, casadi_
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   return casadi_f0_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);
 }
-static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+__attribute__((no_sanitize("address", "undefined"))) static int (*casadi_f0_resolve(void))(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx2") ? casadi_f0_avx2 : casadi_f0_default;
 }
@@ -3057,7 +3057,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY(&u, hk_W + 40, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 0, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3073,7 +3073,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 4, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3089,7 +3089,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY(&u, hk_W + 40, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY(hk_G + 8 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 8, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3105,7 +3105,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 12, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3121,7 +3121,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY(&u, hk_W + 40, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY(hk_G + 16 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 16, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3137,7 +3137,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 20, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3153,7 +3153,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[35]));
     HICGEN_COPY(&u, hk_W + 40, sizeof u);
     v=(v+(u*hk_Y[43]));
-    HICGEN_COPY(hk_G + 24 + 0, &v, sizeof v);
+    HICGEN_COPY(hk_G + 24, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3169,7 +3169,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[35]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[43]));
-    HICGEN_COPY(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 28, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3185,7 +3185,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[36]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[44]));
-    HICGEN_COPY(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 36, &v, sizeof v);
   }
   {
     hicgen_vd v, u;
@@ -3201,7 +3201,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[37]));
     HICGEN_COPY(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[45]));
-    HICGEN_COPY(hk_G + 40 + 4, &v, sizeof v);
+    HICGEN_COPY(hk_G + 44, &v, sizeof v);
   }
   casadi_real hk_LL_acc[8];
   (void)hk_LL_acc;
@@ -4107,7 +4107,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 40, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 0, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 0, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4123,7 +4123,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 41, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 1, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4139,7 +4139,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 42, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 2, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4155,7 +4155,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 43, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 3, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4171,7 +4171,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 4, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4187,7 +4187,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[32]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[40]));
-    HICGEN_COPY1(hk_G + 0 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 5, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4203,7 +4203,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY1(&u, hk_W + 41, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY1(hk_G + 8 + 1, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 9, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4219,7 +4219,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY1(&u, hk_W + 42, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY1(hk_G + 8 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 10, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4235,7 +4235,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY1(&u, hk_W + 43, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY1(hk_G + 8 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 11, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4251,7 +4251,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY1(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY1(hk_G + 8 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 12, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4267,7 +4267,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[33]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[41]));
-    HICGEN_COPY1(hk_G + 8 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 13, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4283,7 +4283,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY1(&u, hk_W + 42, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY1(hk_G + 16 + 2, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 18, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4299,7 +4299,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY1(&u, hk_W + 43, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY1(hk_G + 16 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 19, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4315,7 +4315,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY1(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY1(hk_G + 16 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 20, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4331,7 +4331,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[34]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[42]));
-    HICGEN_COPY1(hk_G + 16 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 21, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4347,7 +4347,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[35]));
     HICGEN_COPY1(&u, hk_W + 43, sizeof u);
     v=(v+(u*hk_Y[43]));
-    HICGEN_COPY1(hk_G + 24 + 3, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 27, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4363,7 +4363,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[35]));
     HICGEN_COPY1(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[43]));
-    HICGEN_COPY1(hk_G + 24 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 28, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4379,7 +4379,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[35]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[43]));
-    HICGEN_COPY1(hk_G + 24 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 29, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4395,7 +4395,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[36]));
     HICGEN_COPY1(&u, hk_W + 44, sizeof u);
     v=(v+(u*hk_Y[44]));
-    HICGEN_COPY1(hk_G + 32 + 4, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 36, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4411,7 +4411,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[36]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[44]));
-    HICGEN_COPY1(hk_G + 32 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 37, &v, sizeof v);
   }
   {
     casadi_real v, u;
@@ -4427,7 +4427,7 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
     v=(v+(u*hk_Y[37]));
     HICGEN_COPY1(&u, hk_W + 45, sizeof u);
     v=(v+(u*hk_Y[45]));
-    HICGEN_COPY1(hk_G + 40 + 5, &v, sizeof v);
+    HICGEN_COPY1(hk_G + 45, &v, sizeof v);
   }
   casadi_real hk_LL_acc[6];
   (void)hk_LL_acc;

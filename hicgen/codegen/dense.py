@@ -192,15 +192,15 @@ def _ldl(out: list, w: int, A: str, L: str, d: str, r: str, n: int, S: int, rais
             out.append("  }")
 
 
-def _rows_times(out: list, w: int, dst: str, src: str, coef, k_range, lanes: tuple[int, int], S: int):
-    """dst[lanes] = sum over k in k_range of src row k [lanes] * coef(k), accumulated from the first k."""
+def _rows_times(out: list, w: int, dst: str, at: int, src: str, coef, k_range, lanes: tuple[int, int], S: int):
+    """dst[at + lanes] = sum over k in k_range of src row k [lanes] * coef(k), accumulated from the first k."""
     for g in _groups(*lanes, w):
         out.append("  {")
         out.append("    hicgen_vd v, u;")
         for n_, k in enumerate(k_range):
             out.append(f"    HICGEN_COPY(&u, {src} + {S * k + g}, sizeof u);")
             out.append(f"    v=(u*{coef(k)});" if n_ == 0 else f"    v=(v+(u*{coef(k)}));")
-        out.append(f"    HICGEN_COPY({dst} + {g}, &v, sizeof v);")
+        out.append(f"    HICGEN_COPY({dst} + {at + g}, &v, sizeof v);")
         out.append("  }")
 
 
@@ -234,7 +234,7 @@ def kernel(n: int, m: int, elbow: bool, io: dict, w: int) -> list[str]:
                        f"HICGEN_COPY(hk_W + {MP * k + g}, &v, sizeof v); }}")
     # the upper triangle of Y^T W (linalg.symmetric_product: G_ij = dot(Y[:, i], W[:, j]), j >= i), row i in lanes
     for i in range(m):
-        _rows_times(out, w, f"hk_G + {MP * i}", "hk_W", lambda k, i=i: f"hk_Y[{MP * k + i}]", range(n), (i, m), MP)
+        _rows_times(out, w, "hk_G", MP * i, "hk_W", lambda k, i=i: f"hk_Y[{MP * k + i}]", range(n), (i, m), MP)
     # its LDL^T, short pivots raised (hic_law.lambda_S_factor: linalg.ldl_raised); G's row j is its column j
     _ldl(out, w, "hk_G", "hk_LL", "hk_dl", "hk_rl", m, MP, raise_=(x("bound"), x("value")), d_raw="hk_dr")
     # pivot_min = min_of(d_raw) (linalg.min_of: if_else(v < out, v, out) as casadi writes it)
@@ -253,7 +253,7 @@ def kernel(n: int, m: int, elbow: bool, io: dict, w: int) -> list[str]:
                 t = f"(hk_L[{NP * k + i}]*hz[{k}])"
                 out.append(f"    hs={t};" if k == 0 else f"    hs=(hs+{t});")
             out.append(f"    hz[{i}]=hk_g[{i}];" if i == 0 else f"    hz[{i}]=(hk_g[{i}]-hs);")
-        _rows_times(out, w, "hj", "hk_W", lambda k: f"hz[{k}]", range(n), (0, m), MP)
+        _rows_times(out, w, "hj", 0, "hk_W", lambda k: f"hz[{k}]", range(n), (0, m), MP)
         out += [f"    hk_rhs[{j}]=(hk_rhs[{j}]-hj[{j}]);" for j in range(m)]
         out.append("  }")
     # wrench = (L diag(d) L^T)^-1 rhs (linalg.ldl_solve), scalar: a chain through every entry
@@ -279,6 +279,6 @@ def kernel(n: int, m: int, elbow: bool, io: dict, w: int) -> list[str]:
         out.append(f"    r{io['tau']}[{i}]=(hk_hg[{i}]+hs);")
     out.append("  }")
     out.append("  }")
-    if w == 1:  # one lane: doubles, also where hicgen_vd is four (the generic body's fallback)
+    if w == 1:  # one lane: doubles, also where hicgen_vd is four (the generic body's kernel)
         out = [line.replace("hicgen_vd", "casadi_real").replace("HICGEN_COPY(", "HICGEN_COPY1(") for line in out]
     return out

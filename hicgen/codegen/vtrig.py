@@ -220,7 +220,8 @@ def _dense_wrapper(body: str, head: str, lines: list[str], core_body: str) -> st
         f"  return {body}_wide(arg, res, iw, w, mem, 1);", "}",
         f"static int {body}_default({_ARGS}) {{",
         f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);", "}",
-        f"static int (*{body}_resolve(void))({_ARGS}) {{",
+        # the resolver runs while the loader relocates, before a sanitizer's runtime is up: not instrumented
+        f"__attribute__((no_sanitize(\"address\", \"undefined\"))) static int (*{body}_resolve(void))({_ARGS}) {{",
         "  __builtin_cpu_init();",
         f"  return __builtin_cpu_supports(\"avx2\") ? {body}_avx2 : {body}_default;", "}",
         f"static __attribute__((ifunc(\"{body}_resolve\"))) int {body}({_ARGS});",
