@@ -94,8 +94,7 @@ LEVERS = ["chain primitives (one forward pass for C qd and the drifts)", "wrap b
           "the joint inputs' sin and cos first, and the atan2 together, 4 lanes at a time; the body written from the SX "
           "instructions, pointers read once, depth-first (hicgen/codegen/vtrig.py, emit.py; were scalar SX in casadi's C)",
           "the dense end (LDL^T of B, Y, W, the Gram product, the raised LDL^T, solve, tau) as a kernel after the law's "
-          "front, its inputs through copysign(x, x) (hicgen/codegen/dense.py); in this generic body one lane wide (the "
-          "AVX2 clone's four lanes: the default build above)"]
+          "front, its inputs through copysign(x, x) (hicgen/codegen/dense.py; was scalar)"]
 INLINE_TRIG = len(LEVERS) - 2  # the lever number of hicgen/symbolic/elementary.py (Derivation's inline_trig)
 VTRIG = len(LEVERS) - 1  # the lever of hicgen/codegen/vtrig.py: the same graph, its C wrapped
 DENSE = len(LEVERS)  # the lever of hicgen/codegen/dense.py: the graph with hic_law.opaque, its C front + kernel
@@ -172,7 +171,7 @@ def variants(robot, primitives_dir: Path, tmp: Path) -> tuple[list[tuple[str, ca
             elif k == DENSE:
                 front, hoisted = d.hic_front()
                 tail = dense.tail(f, front, robot.n, 6, robot.cfg.null_space.task == "elbow")
-                cores[f.name()] = vtrig.core_spec(f, front, hoisted, tail)
+                cores[f.name()] = vtrig.core_spec(f, front, hoisted, tail, scalar=d.core("hic_tau"))
     with _without_fallback(), _levers(VTRIG - 1):  # compiled as casadi writes it: no barrier
         out.append((WITHOUT_FALLBACK, Derivation(robot, primitives_dir, prefix="nofallback_").hic_tau()))
     return out, cores
@@ -204,15 +203,17 @@ def measure(robot, primitives_dir: Path, ref, states: list[dict], keys, time_fn:
             cg.add(f)
         for spec in cores.values():
             cg.add(spec["function"])
+            if spec.get("scalar") is not None:
+                cg.add(spec["scalar"])
         cg.generate(str(build) + "/")
         src = build / "levers.c"
         wrapped, _ = vtrig.wrap(src.read_text(), (build / "levers.h").read_text(), cores)
         src.write_text(guard_arithmetic(internalize_helpers(mark_unused_parameters(wrapped))))
         so = build / "liblevers.so"
-        # every row one generic body: no CPU clones (the dense lever would otherwise dispatch its AVX2 clone,
-        # four lanes wide, against generic rows; its AVX2 figure is the main table's default build)
-        subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-DHICGEN_NO_CPU_CLONES", "-shared", "-o", str(so), str(src),
-                        "-lm"], check=True)
+        # every row one body, the one the default build dispatches on this machine kind: AVX2 (no FMA), no
+        # CPU clones (the dense lever's kernel runs where the body is compiled for AVX: vtrig._dense_wrapper)
+        subprocess.run(["gcc", *WARNINGS, *BASE_FLAGS, "-O2", "-mavx2", "-DHICGEN_NO_CPU_CLONES", "-shared", "-o", str(so),
+                        str(src), "-lm"], check=True)
         inputs = tmp / "states.f64"
         np.concatenate([np.concatenate([np.ravel(kw[k]).astype(float) for k in keys]) for kw in states]).tofile(inputs)
         K = str(len(states))

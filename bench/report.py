@@ -221,7 +221,7 @@ def _levers(r) -> list[str]:
     lev = r.get("levers")
     if not lev:
         return []
-    L = ["Issue 11's levers, each on top of the previous ones (hic_tau rebuilt with bench/levers.py, compiled -O2 as one generic body, "
+    L = ["Issue 11's levers, each on top of the previous ones (hic_tau rebuilt with bench/levers.py, compiled -O2 -mavx2: the default build's AVX2 body, "
          "64 bench states, 200 interleaved rounds; deviation of tau from the Python reference where cond(Λ_S) <= 1e6):", "",
          _row(["law", "SX ops", "SX instructions", "x86 instr. per call", "ns per call", "vs previous", "max rel dev"]),
          _row(["---"] * 7)]

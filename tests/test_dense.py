@@ -57,13 +57,12 @@ def _library(tmp_path, front, public, n, elbow, flags):
         "#include <math.h>", "#define casadi_real double",
         "static inline casadi_real casadi_sq(casadi_real x) { return x*x; }",
         vtrig.prelude(sincos=False, atan2=False, dense=True),
-        "int kernel(const casadi_real** arg, casadi_real** res, int hicgen_wide) {", *body, "}",
+        "int kernel(const casadi_real** arg, casadi_real** res) {", *body, "}",
         # the stack the kernel will use filled with NaN first: a read of an entry it did not write shows
         "__attribute__((noinline)) static void poison(void) {",
         "  volatile unsigned char junk[1 << 16]; unsigned i;",
         "  for (i = 0; i < sizeof junk; ++i) junk[i] = 0xff;", "}",
-        "int kernel_poisoned(const casadi_real** arg, casadi_real** res, int wide) {",
-        "  poison(); return kernel(arg, res, wide);", "}", ""])
+        "int kernel_poisoned(const casadi_real** arg, casadi_real** res) { poison(); return kernel(arg, res); }", ""])
     c = tmp_path / f"k{n}{int(elbow)}.c"
     c.write_text(src)
     so = c.with_suffix(".so")
@@ -103,13 +102,13 @@ def _agree(got, want) -> bool:
     return bool(np.all(got[finite] == want[finite]) and not np.any(np.isfinite(got[~finite])))
 
 
-def _call(lib, public, kw, wide=1):
+def _call(lib, public, kw):
     P = ct.POINTER(ct.c_double)
     ins = [np.ascontiguousarray(kw[public.name_in(i)], float) for i in range(public.n_in())]
     outs = [np.full(public.nnz_out(o), 7.0) for o in range(public.n_out())]
     arg = (P * len(ins))(*(x.ctypes.data_as(P) for x in ins))
     res = (P * len(outs))(*(o.ctypes.data_as(P) for o in outs))
-    assert lib.kernel_poisoned(arg, res, wide) == 0
+    assert lib.kernel_poisoned(arg, res) == 0
     return outs
 
 
@@ -120,11 +119,10 @@ def _graph(public, kw):
 
 @pytest.mark.parametrize("n", [1, 2, 5, 7, 9])
 @pytest.mark.parametrize("elbow", [False, True])
-@pytest.mark.parametrize("flags, wide", [(("-O2",), 1), (("-O2",), 0), (("-O2", "-DHICGEN_SCALAR_TRIG"), 1),
-                                         (("-O1", "-mavx2"), 1)])
-def test_the_kernel_equals_the_graph_bit_for_bit(tmp_path, n, elbow, flags, wide):
-    """wide: the four-lane kernel (the AVX2 clone's) or the one-lane one (the generic body's); under
-    -DHICGEN_SCALAR_TRIG both are one lane."""
+@pytest.mark.parametrize("flags", [("-O2", "-mavx2"), ("-O2",), ("-O2", "-DHICGEN_SCALAR_TRIG"), ("-O1", "-mavx2")])
+def test_the_kernel_equals_the_graph_bit_for_bit(tmp_path, n, elbow, flags):
+    """The four-lane kernel (AVX2 as the dispatched clone compiles it, and SSE2) and its one-lane form
+    (-DHICGEN_SCALAR_TRIG)."""
     front, public = _functions(n, elbow)
     lib = _library(tmp_path, front, public, n, elbow, flags)
     rng = np.random.default_rng(n + 10 * elbow)
@@ -136,7 +134,7 @@ def test_the_kernel_equals_the_graph_bit_for_bit(tmp_path, n, elbow, flags, wide
             if low > 1e-6:  # a full-rank J_S (n >= 6)
                 kw["pivot_bound"], kw["mu_fallback"] = np.array([low]), np.array([10.0 * low])
                 ties += 1
-        got, want = _call(lib, public, kw, wide), _graph(public, kw)
+        got, want = _call(lib, public, kw), _graph(public, kw)
         for g, w in zip(got, want):
             if trial % 4 < 2:  # finite inputs, no overflow: bit for bit
                 assert np.array_equal(g, w), (n, elbow, trial, g, w)

@@ -385,7 +385,9 @@ def test_the_atan2_of_hic_tau_and_the_forward_kinematics_are_computed_together(s
     values)."""
     robot, ctrl = shipped
     law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
-    assert law.count("hicgen_atan2(ty + i, tx + i, tt + i)") == 2  # hic_tau's Euler angles (+ elbow), the FK's
+    # hic_tau's Euler angles (+ elbow) in its front and in its whole core (the bodies without AVX run it:
+    # vtrig._dense_wrapper), the FK's
+    assert law.count("hicgen_atan2(ty + i, tx + i, tt + i)") == 3
     assert "atan2(a" not in law and "=atan2(" not in law
 
 
@@ -404,7 +406,7 @@ def test_the_emitted_bodies_read_each_input_and_output_pointer_once(shipped):
     casadi's test and branch at every entry read and written."""
     robot, ctrl = shipped
     bodies = _core_bodies((ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text())
-    assert len(bodies) == 2  # hic_tau, forward_kinematics
+    assert len(bodies) == 3  # hic_tau's front (with the dense kernel) and whole core, forward_kinematics
     for body in bodies:
         reads = re.findall(r"arg\[(\d+)\]", body)
         writes = re.findall(r"res\[(\d+)\]", body)

@@ -1347,4 +1347,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "c56459f3e15cfc1d2918d97a858468d3"; }
+const char *lwr4plus_build_id(void) { return "3c64e3892db914a90e49d30062892897"; }

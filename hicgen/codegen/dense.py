@@ -8,10 +8,12 @@ packs there (bench/README.md): the structural zeros of J_S and casadi's folding 
 graphs differ. Written here as the dense algorithm it is, each column of the two factorizations and each
 row of Y, W and the Gram product is a few 4-lane vector operations (GNU C vector extensions, 256-bit AVX), and
 each pivot's sum is accumulated in a vector as the columns are done. The 6x6 solve and tau stay scalar. The
-kernel is written twice, four lanes and one: the AVX2 clone runs four (hicgen/codegen/vtrig.py's dense
-wrapper passes the width to the core), the generic body and a build without AVX one, as the scalar law did:
-a 256-bit vector in SSE2 or NEON is two halves, and gcc built its broadcasts through the stack there, four
-8-byte stores read back as 16 bytes, a store-forwarding stall each (the generic body took 2x the time).
+AVX2 clone runs the front and this kernel; the generic body, and a build for a target without AVX, run
+hic_tau's whole scalar core instead (hicgen/codegen/vtrig.py's dense wrapper picks the core per body): a
+256-bit vector in SSE2 or NEON is two halves, and gcc built the kernel's broadcasts through the stack there,
+four 8-byte stores read back as 16 bytes, a store-forwarding stall each (the generic body took 2x the time).
+The kernel's one-lane form keeps the source valid where GNU vectors are not (-DHICGEN_SCALAR_TRIG, other
+compilers), where the whole core runs too; tests/test_dense.py runs both forms.
 
 How it stays the law: hic_tau's body is emit.py's body of the law's *front* (Derivation.hic_front: the same
 derivation with the kernel's inputs as outputs, written into the kernel's arrays: P B P^T's lower triangle,
@@ -120,11 +122,9 @@ def tail(public: ca.Function, front: ca.Function, n: int, m: int, elbow: bool) -
         decls += [f"  {' '.join(f'{arr}[{k}]=0.;' for k in ks[i:i + 8])}" for i in range(0, len(ks), 8)]
     if elbow:
         decls.append(f"  casadi_real hk_g[{n}];")
-    # hicgen_wide: the core's parameter (vtrig._dense_wrapper: 1 in the AVX2 clone, HICGEN_DENSE_WIDE elsewhere)
-    lines = (["  /* hicgen: the dense end of the law, four lanes at a time where the body is compiled for AVX, else"
-              " one (hicgen/codegen/dense.py) */", "  (void)hicgen_wide;",
-              "#if HICGEN_TRIG_LANES == 4", "  if (hicgen_wide) {"] + kernel(n, m, elbow, io, LANES)
-             + ["  } else", "#endif", "  {"] + kernel(n, m, elbow, io, 1) + ["  }"])
+    lines = (["  /* hicgen: the dense end of the law, four lanes at a time (hicgen/codegen/dense.py) */",
+              "#if HICGEN_TRIG_LANES == 4"] + kernel(n, m, elbow, io, LANES) + ["#else"]
+             + kernel(n, m, elbow, io, 1) + ["#endif"])
     res_nnz = {o: public.nnz_out(o) for o in range(public.n_out())}
     return Tail(lvalues, res_nnz, {io["w_S"], io["bound"], io["value"]}, decls, lines)
 

@@ -150,6 +150,12 @@ def body(f: ca.Function, reorder: bool | None = None, tail=None) -> list[str]:
     inputs the kernel reads are declared, and the kernel's statements follow the front's."""
     ins, deps, atan2 = graph(f)
     order_ = order(ins, deps, atan2, bool(atan2) if reorder is None else reorder)
+    # copysign(x, x) (hic_law.opaque) is x itself: its uses are uses of x, and it writes no statement
+    root: dict[int, int] = {}
+    for k in order_:
+        if k != -1 and ins[k][0] == ca.OP_COPYSIGN:
+            root[k] = root.get(deps[k][0], deps[k][0])
+    deps = [[root.get(j, j) for j in d] for d in deps]
     last: dict[int, int] = {}  # value -> position of its last use in `order_`
     for pos, k in enumerate(order_):
         for j in ([j for a in atan2 for j in deps[a]] if k == -1 else deps[k]):
@@ -181,6 +187,9 @@ def body(f: ca.Function, reorder: bool | None = None, tail=None) -> list[str]:
         if op == ca.OP_CONST:
             value[k] = _literal(f.instruction_constant(k))
             return []
+        if op == ca.OP_COPYSIGN:  # copysign(x, x) = x: hic_law.opaque, a barrier to casadi's simplifier only
+            value[k] = value[root[k]]
+            return []
         if op == ca.OP_OUTPUT:
             release(pos, d)
             outputs.add(i_out[0])
@@ -189,11 +198,6 @@ def body(f: ca.Function, reorder: bool | None = None, tail=None) -> list[str]:
         if op == ca.OP_INPUT:
             inputs.add(i_in[0])
             expr = f"x{i_in[0]}[{i_in[1]}]"
-        elif op == ca.OP_COPYSIGN:  # copysign(x, x) = x: hic_law.opaque, a barrier to casadi's simplifier only
-            if last.get(d[0]) == pos:  # x dies here: the value keeps x's name (no statement)
-                value[k] = value[d[0]]
-                return []
-            expr = value[d[0]]
         elif op in _BIN:
             expr = _BIN[op].format(a=value[d[0]], b=value[d[1]])
         else:

@@ -166,13 +166,17 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
         cores = {}
         for k, f in named.items():  # the bodies that the public functions call, after their vectorized sincos
             # hic_tau: its front, then the dense kernel (hicgen/codegen/dense.py)
-            core, hoisted = deriv.hic_front() if k == "hic_tau" else deriv.core(k)
-            tail = dense.tail(f, core, robot.n, 6, null_task == "elbow") if k == "hic_tau" else None
-            if hoisted:
-                cores[f.name()] = vtrig.core_spec(f, core, hoisted, tail)
+            # (the bodies without AVX run hic_tau's whole core: vtrig._dense_wrapper)
+            core, hoisted = deriv.core(k)
+            if k == "hic_tau":
+                front, front_hoisted = deriv.hic_front()
+                tail = dense.tail(f, front, robot.n, 6, null_task == "elbow")
+                cores[f.name()] = vtrig.core_spec(f, front, front_hoisted, tail, scalar=(core, hoisted))
+                cg.add(front)
                 cg.add(core)
-            elif tail is not None:
-                raise RuntimeError(f"{f.name()}: the dense kernel needs the front's hoisted joint sincos")
+            elif hoisted:
+                cores[f.name()] = vtrig.core_spec(f, core, hoisted)
+                cg.add(core)
         cg.generate(str(tmp) + os.sep)
         law_c, law_h = vtrig.wrap((tmp / f"{law}.c").read_text(), (tmp / f"{law}.h").read_text(), cores)
         law_c = guard_arithmetic(internalize_helpers(mark_unused_parameters(law_c)))

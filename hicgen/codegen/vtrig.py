@@ -132,12 +132,18 @@ def check_core(f, core, tail=None) -> None:
         raise RuntimeError(f"vtrig: the tail of {core.name()} does not write the outputs of {f.name()}")
 
 
-def core_spec(f, core, hoisted, tail=None) -> dict:
+def core_spec(f, core, hoisted, tail=None, scalar=None) -> dict:
     """The `cores` entry of `wrap` for public function f and its core (elementary.lower(..., hoist=True));
-    tail: the core is f's front, followed by that dense kernel (emit.body)."""
+    tail: the core is f's front, followed by that dense kernel (emit.body), and scalar = (core, hoisted) is
+    f's whole core, which the bodies without AVX run (see _dense_wrapper)."""
     check_core(f, core, tail)
-    return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=core.sz_arg(), input_names=f.name_in(),
-                function=core, tail=tail)
+    if tail is not None:
+        if scalar is None or scalar[1] != hoisted:
+            raise ValueError(f"vtrig: {f.name()}: a front needs the whole core, with the same hoisted inputs")
+        check_core(f, scalar[0])
+    return dict(core=core.name(), hoisted=hoisted, n_in=f.n_in(), core_sz_arg=max(core.sz_arg(), scalar[0].sz_arg())
+                if tail is not None else core.sz_arg(), input_names=f.name_in(), function=core, tail=tail,
+                scalar=None if scalar is None else scalar[0])
 
 
 def _horner(var: str, coeffs) -> str:
@@ -189,9 +195,9 @@ def _function_span(source: str, head: str) -> tuple[int, int]:
 
 
 _ARGS = "const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem"
-_WIDE_PRELUDE = """/* hicgen: hic_tau's dense end (hicgen/codegen/dense.py) runs four lanes wide where the body is compiled
-   for AVX (the AVX2 clone, or a build for an AVX target); elsewhere one lane: a 256-bit GNU vector in SSE2
-   or NEON is two halves, and gcc builds its broadcasts through the stack (store-forwarding stalls) */
+_WIDE_PRELUDE = """/* hicgen: hic_tau runs its front and the four-lane dense kernel (hicgen/codegen/dense.py) where the body is
+   compiled for AVX (the AVX2 clone, or a build for an AVX target); elsewhere its whole scalar core: a 256-bit
+   GNU vector in SSE2 or NEON is two halves, and gcc builds its broadcasts through the stack there */
 #if HICGEN_TRIG_LANES == 4 && defined(__AVX__)
 #define HICGEN_DENSE_WIDE 1
 #else
@@ -201,26 +207,27 @@ _WIDE_PRELUDE = """/* hicgen: hic_tau's dense end (hicgen/codegen/dense.py) runs
 """
 
 
-def _dense_wrapper(body: str, head: str, lines: list[str], core_body: str) -> str:
-    """The public function of a core with a dense tail: its body (gather, sincos, the core) as an inlined
-    function of the kernel's width, and two clones chosen when the library is loaded (an ifunc, as
-    target_clones makes them): the AVX2 one runs the kernel four lanes wide, the generic one as
-    HICGEN_DENSE_WIDE says. Without clones, one body as HICGEN_DENSE_WIDE says."""
+def _dense_wrapper(body: str, lines: list[str], core_body: str, scalar_body: str) -> str:
+    """The public function of a core with a dense tail (hicgen/codegen/dense.py): its body (gather, sincos,
+    then a core) as an inlined function of the core to run, and two clones chosen when the library is loaded
+    (an ifunc, as target_clones makes them): the AVX2 one runs the front and its four-lane kernel, the generic
+    one the whole scalar core, the graph's own order (a 256-bit vector in SSE2 is two halves, and gcc builds
+    its broadcasts through the stack there, four 8-byte stores read back as 16 bytes: a store-forwarding
+    stall each; the generic body took 2x the time). Without clones, as HICGEN_DENSE_WIDE says."""
     from hicgen.codegen.cfix import CLONES_CONDITION
 
     call = f"  return {core_body}(a, res, iw, w, mem);"
     if lines[-3:] != [call, "}", ""]:
         raise AssertionError(f"vtrig: the wrapper of {body} does not end with the core's call")
-    inner = [f"HICGEN_INLINE int {body}_wide({_ARGS}, int hicgen_wide) {{", *lines[1:-3],
-             f"  return {core_body}(a, res, iw, w, mem, hicgen_wide);", "}"]
     return "\n".join([
-        *inner,
+        f"HICGEN_INLINE int {body}_wide({_ARGS}, int hicgen_wide) {{", *lines[1:-3],
+        f"  return hicgen_wide ? {core_body}(a, res, iw, w, mem) : {scalar_body}(a, res, iw, w, mem);", "}",
         f"#if {CLONES_CONDITION}",
         f"__attribute__((target(\"avx2\"))) static int {body}_avx2({_ARGS}) {{",
         f"  return {body}_wide(arg, res, iw, w, mem, 1);", "}",
         f"static int {body}_default({_ARGS}) {{",
         f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);", "}",
-        # the resolver runs while the loader relocates, before a sanitizer's runtime is up: not instrumented
+        "/* the resolver runs while the loader relocates, before a sanitizer's runtime is up: not instrumented */",
         f"__attribute__((no_sanitize(\"address\", \"undefined\"))) static int (*{body}_resolve(void))({_ARGS}) {{",
         "  __builtin_cpu_init();",
         f"  return __builtin_cpu_supports(\"avx2\") ? {body}_avx2 : {body}_default;", "}",
@@ -234,9 +241,9 @@ def _dense_wrapper(body: str, head: str, lines: list[str], core_body: str) -> st
 
 
 def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: list[tuple[int, int]],
-            input_names: list[str], dense: bool = False) -> str:
+            input_names: list[str], scalar_body: str | None = None) -> str:
     """The public function's new body: gather the hoisted inputs into lanes, hicgen_sincos, then the core
-    (dense: the core takes the dense kernel's width, see _dense_wrapper)."""
+    (scalar_body: the core is a front with a dense kernel, and scalar_body the whole core; see _dense_wrapper)."""
     m = len(hoisted)
     if m == 0:
         raise ValueError(f"vtrig: {body} hoists no input (a function without joint sincos is not wrapped)")
@@ -257,12 +264,12 @@ def wrapper(body: str, core_body: str, n_in: int, core_sz_arg: int, hoisted: lis
         "}",
         "",
     ]
-    return _dense_wrapper(body, lines[0], lines, core_body) if dense else "\n".join(lines)
+    return "\n".join(lines) if scalar_body is None else _dense_wrapper(body, lines, core_body, scalar_body)
 
 
-def _core_head(core_body: str, dense: bool) -> str:
-    """A core's head, inlined; a core with a dense tail takes the kernel's width (emit.body's hicgen_wide)."""
-    return f"HICGEN_INLINE int {core_body}({_ARGS}{', int hicgen_wide' if dense else ''})"
+def _core_head(core_body: str) -> str:
+    """A core's head, inlined."""
+    return f"HICGEN_INLINE int {core_body}({_ARGS})"
 
 
 def _drop_api(source: str, header: str, name: str) -> tuple[str, str]:
@@ -309,28 +316,32 @@ def wrap(source: str, header: str, cores: dict[str, dict]) -> tuple[str, str]:
         if name not in found or spec["core"] not in found:
             raise ValueError(f"vtrig: {name} or its core {spec['core']} is not in the generated source")
         body, core_body = found[name], found[spec["core"]]
+        scalar = spec.get("scalar")
+        if scalar is not None and scalar.name() not in found:
+            raise ValueError(f"vtrig: the whole core {scalar.name()} of {name} is not in the generated source")
         i, j = _function_span(source, _BODY_HEAD.format(body=body))
-        dense = spec.get("tail") is not None
         source = source[:i] + wrapper(body, core_body, spec["n_in"], spec["core_sz_arg"], spec["hoisted"],
-                                      spec["input_names"], dense) + source[j:]
-        head = _BODY_HEAD.format(body=core_body)
-        if head not in source:
-            raise ValueError(f"vtrig: the body {core_body} of {spec['core']} is not in the generated source")
-        inline_head = _core_head(core_body, dense) + " {"
-        source = source.replace(head, inline_head)
-        # emit.py writes every core's body: the atan2 batch if any, each input and output pointer read once
-        i = source.index(inline_head)
-        i = source.index("\n", i) + 1  # the body after its head line
-        j = source.index("\n}\n", i)
-        source = source[:i] + "\n".join(emit.body(spec["function"], tail=spec.get("tail"))) + source[j:]
-        source, header = _drop_api(source, header, spec["core"])
+                                      spec["input_names"], None if scalar is None else found[scalar.name()]) + source[j:]
+        for fn, tail in [(spec["function"], spec.get("tail"))] + ([(scalar, None)] if scalar is not None else []):
+            cb = found[fn.name()]
+            head = _BODY_HEAD.format(body=cb)
+            if head not in source:
+                raise ValueError(f"vtrig: the body {cb} of {fn.name()} is not in the generated source")
+            inline_head = _core_head(cb) + " {"
+            source = source.replace(head, inline_head)
+            # emit.py writes every core's body: the atan2 batch if any, each input and output pointer read once
+            i = source.index(inline_head)
+            i = source.index("\n", i) + 1  # the body after its head line
+            j = source.index("\n}\n", i)
+            source = source[:i] + "\n".join(emit.body(fn, tail=tail)) + source[j:]
+            source, header = _drop_api(source, header, fn.name())
     source = _drop_unused_sparsities(source)
     # the prelude before the first casadi function body (the helpers and constants precede it)
     first = re.search(r"^(?:HICGEN_INLINE |static )int casadi_f\d+(?:_wide)?\(", source, re.M).start()
     comment = source.rfind("\n/* ", 0, first)
     at = comment + 1 if comment != -1 and source.count("\n", comment + 1, first) == 1 else first
-    declarations = "".join(f"{_core_head(found[spec['core']], spec.get('tail') is not None)};\n"
-                           for spec in cores.values())
+    declarations = "".join(f"{_core_head(found[fn.name()])};\n" for spec in cores.values()
+                           for fn in (spec["function"], spec.get("scalar")) if fn is not None)
     kernels = prelude(sincos="hicgen_sincos(" in source, atan2="hicgen_atan2(" in source,
                       dense=any(spec.get("tail") is not None for spec in cores.values()))
     source = source[:at] + kernels + "\n" + declarations + "\n" + source[at:]
