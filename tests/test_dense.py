@@ -1,15 +1,18 @@
 """The dense end of hic_tau in the generated C (hicgen/codegen/dense.py): for any number of joints, both
 null-space tasks, structural zeros and constants in its inputs, its four-lane and one-lane C equals the graph
-of hic_law.dense_end bit for bit (-0 and +0 equal, NaN where the graph has NaN), and the barrier that makes
-it so (hic_law.opaque) is needed: without it casadi folds constant factors and the C differs."""
+of hic_law.dense_end bit for bit where the inputs are finite and nothing overflows (-0 and +0 equal), and
+otherwise is non-finite wherever the graph is (and possibly elsewhere); the barrier that makes it so
+(hic_law.opaque) is needed, and the constants it cannot cover are refused (dense.folds)."""
 
 import ctypes as ct
+import re
 import subprocess
 
 import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import cpu_has_avx2
 from hicgen.codegen import dense, emit, vtrig
 from hicgen.codegen.build import BASE_FLAGS, WARNINGS
 from hicgen.symbolic import hic_law
@@ -19,7 +22,7 @@ M = 6
 TIP = 0.000191389  # the LWR4+'s tip link inertia about its axis: P B P^T's constant first pivot
 
 
-def _functions(n: int, elbow: bool, barrier: bool = True):
+def _functions(n: int, elbow: bool, barrier: bool = True, constant_column: float = 0.0):
     """(front, public) on free inputs shaped as the law's ports: J_S with two structural zeros and a constant
     1 and 0 (a base joint's axis), P B P^T with a constant tip pivot and a column c * y (as a symmetric link
     makes them). front: the ports; public: tau and pivot_min from them (dense_end, as the law builds it)."""
@@ -37,6 +40,8 @@ def _functions(n: int, elbow: bool, barrier: bool = True):
     Af[0, 0] = TIP  # the tip link's inertia about its axis: a constant
     for i in range(1, n):
         Af[i, 0] = Af[0, i] = TIP * A[i, 0]
+    if constant_column:  # an entry of P B P^T's first column that is a constant (parallel last joints)
+        Af[1, 0] = Af[0, 1] = constant_column * TIP
     Jf = ca.SX(J)
     Jf[M - 1, 0], Jf[M - 2, 0] = 1.0, 0.0  # the base joint's axis
     view = hic_law.opaque if barrier else (lambda x: x)
@@ -88,18 +93,20 @@ def _inputs(public, rng, trial):
     kw["A"] = _spd(public.size1_in(0), rng)
     if trial % 4 == 1:  # a pivot raised: a rank-deficient J_S
         kw["J"][: public.nnz_in(1) // 2] = 0.0
-    elif trial % 4 == 2:  # zeros, signed zeros and a NaN in the inputs
-        kw["hg"][0], kw["rhs"][1], kw["w_S"][2] = -0.0, 0.0, np.nan
+    elif trial % 4 == 2:  # zeros, signed zeros and a non-finite wrench entry (0 inf where J_S has its zeros)
+        kw["hg"][0], kw["rhs"][1] = -0.0, 0.0
+        kw["w_S"][trial % 3] = [np.nan, np.inf, -np.inf][(trial // 4) % 3]
     elif trial % 4 == 3:
         kw["A"] *= 1e-150  # tiny pivots
     return kw
 
 
 def _agree(got, want) -> bool:
-    """dense.py's claim: equal (the sign of zero aside) where the graph's value is finite; where it is not,
-    non-finite too (0 x inf in a product the graph leaves out can make a NaN where the graph has inf)."""
-    finite = np.isfinite(want)
-    return bool(np.all(got[finite] == want[finite]) and not np.any(np.isfinite(got[~finite])))
+    """dense.py's claim where an input is non-finite or an intermediate overflows: where both are finite,
+    equal (the sign of zero aside); where the graph's value is not finite, the C's is not either. The C may be
+    non-finite where the graph is finite (0 x inf in a product the graph leaves out)."""
+    both = np.isfinite(want) & np.isfinite(got)
+    return bool(np.all(got[both] == want[both]) and not np.any(np.isfinite(got[~np.isfinite(want)])))
 
 
 def _call(lib, public, kw):
@@ -121,6 +128,8 @@ def _graph(public, kw):
 @pytest.mark.parametrize("elbow", [False, True])
 @pytest.mark.parametrize("flags", [("-O2", "-mavx2"), ("-O2",), ("-O2", "-DHICGEN_SCALAR_TRIG"), ("-O1", "-mavx2")])
 def test_the_kernel_equals_the_graph_bit_for_bit(tmp_path, n, elbow, flags):
+    if "-mavx2" in flags and not cpu_has_avx2():
+        pytest.skip("an AVX2 build needs a CPU with AVX2 to run")
     """The four-lane kernel (AVX2 as the dispatched clone compiles it, and SSE2) and its one-lane form
     (-DHICGEN_SCALAR_TRIG)."""
     front, public = _functions(n, elbow)
@@ -138,8 +147,10 @@ def test_the_kernel_equals_the_graph_bit_for_bit(tmp_path, n, elbow, flags):
         for g, w in zip(got, want):
             if trial % 4 < 2:  # finite inputs, no overflow: bit for bit
                 assert np.array_equal(g, w), (n, elbow, trial, g, w)
-            else:  # a NaN input, or 1e150-size intermediates: equal where finite, non-finite where not
+            else:  # a non-finite input, or 1e150-size intermediates
                 assert _agree(g, w), (n, elbow, trial, g, w)
+        if trial % 4 == 2:  # a non-finite input: the torque has a non-finite entry (the runtime brakes on it)
+            assert not np.all(np.isfinite(got[0])), (n, elbow, trial, got[0])
     assert ties > 0 or n < M
 
 
@@ -182,3 +193,69 @@ def test_the_tail_refuses_a_front_that_misses_a_port_or_an_output():
                        ["tau", "pivot_min", "extra"])
     with pytest.raises(ValueError, match="extra"):
         dense.tail(pub2, front, 3, M, False)
+
+
+def test_a_constant_the_barrier_cannot_cover_is_refused(tmp_path):
+    """copysign(c, c) is c: a constant input of the dense end is folded anyway ((L_10 r_0) A_i0 where the kernel
+    computes (A_i0 r_0) L_10), and the C differs from the graph; dense.folds names such constants, and the
+    generator then runs the scalar law in every body. The shipped robots have none: their laws use the kernel."""
+    n = 7
+    front, public = _functions(n, False, constant_column=0.37)
+    assert dense.folds(front, n, M, False) == [f"dense_A[1, 0] = {0.37 * TIP!r}"]
+    plain, _ = _functions(n, False)
+    assert dense.folds(plain, n, M, False) == []  # zeros, the tip pivot and the +-1 of J_S pass
+    lib = _library(tmp_path, front, public, n, False, ("-O2",))
+    rng = np.random.default_rng(4)
+    differ = sum(not all(np.array_equal(g, w) for g, w in zip(_call(lib, public, kw), _graph(public, kw)))
+                 for kw in (_inputs(public, rng, 0) for _ in range(40)))
+    assert differ > 0
+
+
+def test_the_shipped_laws_use_the_kernel(shipped):
+    robot, ctrl = shipped
+    law = (ctrl.gen_dir / f"{ctrl.manifest['prefix']}_law.c").read_text()
+    assert ctrl.manifest["functions"]["hic_tau"]["dense_kernel"] is True
+    assert law.count("the dense end of the law, four lanes at a time") == 1
+
+
+_ARR = r"(hk_\w+?|hz|hj)"
+
+
+def _replay(lines, written, w):
+    """The kernel's statements replayed entry by entry: every entry of its arrays read is written before (by the
+    front, a zero store or the kernel itself). Returns the entries read first (should be none)."""
+    done, bad = set(written), []
+    for line in lines:
+        if re.match(r"\s*(casadi_real|hicgen_vd) ", line):  # a declaration
+            continue
+        loads = [(a, int(i), w if "COPY(" in line else 1)
+                 for a, i in re.findall(rf"HICGEN_COPY1?\(&\w+, {_ARR} \+ (\d+), sizeof", line)]
+        stores = [(a, int(i), w if "COPY(" in line else 1)
+                  for a, i in re.findall(rf"HICGEN_COPY1?\({_ARR} \+ (\d+), &\w+, sizeof", line)]
+        assigned = re.match(rf"\s*{_ARR}\[(\d+)\]\s*=(?!=)", line)
+        rhs = line[assigned.end():] if assigned else line
+        scalars = [(a, int(i), 1) for a, i in re.findall(rf"\b{_ARR}\[(\d+)\]", rhs)]
+        for a, i, k in loads + scalars:
+            bad += [f"{a}[{j}]" for j in range(i, i + k) if (a, j) not in done]
+        for a, i, k in stores:
+            done |= {(a, j) for j in range(i, i + k)}
+        if assigned:
+            done.add((assigned.group(1), int(assigned.group(2))))
+    return bad
+
+
+@pytest.mark.parametrize("elbow", [False, True])
+def test_every_entry_the_kernel_reads_is_written_first(elbow):
+    """Both lane widths, 1 to 12 joints: the front's outputs, the zero stores and the kernel's own writes cover
+    every entry the kernel reads (a 4-lane load reads its padding lanes too); a dropped zero store shows."""
+    for n in range(1, 13):
+        front, public = _functions(n, elbow)
+        t = dense.tail(public, front, n, M, elbow)
+        written = {(lv[:lv.index("[")], int(lv[lv.index("[") + 1:-1])) for lvs in t.lvalues for lv in lvs}
+        zero = [(a, int(i)) for line in t.decls for a, i in re.findall(rf"{_ARR}\[(\d+)\]=0\.;", line)]
+        wide = t.lines[t.lines.index("#if HICGEN_TRIG_LANES == 4") + 1:t.lines.index("#else")]
+        narrow = t.lines[t.lines.index("#else") + 1:t.lines.index("#endif")]
+        for lines, w in ((wide, dense.LANES), (narrow, 1)):
+            assert _replay(lines, written | set(zero), w) == [], (n, elbow, w)
+        if zero:  # the check sees a missing zero store
+            assert _replay(wide, written | set(zero[1:]), dense.LANES) != [], (n, elbow)

@@ -257,7 +257,7 @@ HICGEN_INLINE int casadi_f0_wide(const casadi_real** arg, casadi_real** res, cas
 }
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(HICGEN_NO_CPU_CLONES)
 __attribute__((target("avx2"))) static int casadi_f0_avx2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  return casadi_f0_wide(arg, res, iw, w, mem, 1);
+  return casadi_f0_wide(arg, res, iw, w, mem, HICGEN_TRIG_LANES == 4);
 }
 static int casadi_f0_default(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -888,12 +888,12 @@ HICGEN_INLINE int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_i
   casadi_real* r6 = res[6] ? res[6] : sink;
   casadi_real* r7 = res[7] ? res[7] : sink;
   casadi_real hk_A[56], hk_J[56], hk_hg[7], hk_rhs[6];
-  /* the entries the kernel reads that the front does not write: the upper triangle's and padding lanes, J_S's structural zeros */
+  casadi_real hk_g[7];
+  /* the entries the kernel reads that the front does not write: the upper triangle's and padding lanes, structural zeros */
   hk_A[7]=0.; hk_A[8]=0.; hk_A[15]=0.; hk_A[16]=0.; hk_A[17]=0.; hk_A[23]=0.; hk_A[31]=0.; hk_A[39]=0.;
   hk_A[44]=0.; hk_A[47]=0.;
   hk_J[6]=0.; hk_J[7]=0.; hk_J[14]=0.; hk_J[15]=0.; hk_J[22]=0.; hk_J[23]=0.; hk_J[30]=0.; hk_J[31]=0.;
   hk_J[38]=0.; hk_J[39]=0.; hk_J[46]=0.; hk_J[47]=0.; hk_J[54]=0.; hk_J[55]=0.;
-  casadi_real hk_g[7];
   int i;
   a0=x21[1];
   a1=x22[2];

@@ -24,13 +24,18 @@ the same bits, so a lane's operand order is free; the grouping is not), the damp
 writes if_else. The graph's dense end takes its inputs through hic_law.opaque, copysign(x, x), an identity
 casadi does not simplify through: without it casadi re-associates constant factors ((c y) k -> (c k) y for
 an entry c y of B and the constant tip pivot's reciprocal k) and the graph is not the arithmetic written
-here. What remains different: where an entry of J_S (and so of Y and W) is a structural zero, the graph
-leaves its products out and the kernel adds them, +-0. So the C equals the graph bit for bit, the sign of a
-zero aside, wherever the graph's values are finite; where one is not (a non-finite input, an overflow), the
-C's is non-finite too, possibly NaN where the graph has inf, or where the graph drops a 0 * inf: the runtime
-brakes on a non-finite torque either way (NONFINITE_OUTPUT). tests/test_dense.py checks that claim on any
-number of joints, both null-space tasks, structural zeros, constants, ties and a NaN-poisoned stack;
-tests/test_vtrig.py compares every shipped law with its graph.
+here. copysign(c, c) is c: a constant input is folded anyway, so the generator uses the kernel only where
+`folds` finds none but zeros, the tip pivot and the +-1 of J_S (a constant elsewhere in the first column of
+P B P^T, as two parallel last joints make, would be refused; the scalar law then runs in every body). What
+remains different: where an entry of J_S (and so of Y and W) is a structural zero, the graph leaves its
+products out and the kernel adds them, +-0. So the C equals the graph bit for bit, the sign of a zero aside,
+wherever the inputs are finite and nothing overflows. Otherwise, where both are finite they are equal, where
+the graph's value is not finite the C's is not either, and the C can be NaN where the graph is finite (a
+0 * inf the graph leaves out); a non-finite input gives a non-finite torque entry, on which the runtime brakes
+(NONFINITE_OUTPUT). tests/test_dense.py checks that claim on any number of joints, both null-space tasks,
+structural zeros, constants, ties, inf and NaN wrench entries and a NaN-poisoned stack, and replays the
+kernel's statements entry by entry for 1 to 12 joints (every entry read, padding lanes included, is written
+first); tests/test_vtrig.py compares every shipped law with its graph.
 """
 
 from __future__ import annotations
@@ -77,6 +82,28 @@ def ports(front: ca.Function, n: int, m: int, elbow: bool) -> dict[str, int]:
     return out
 
 
+def folds(front: ca.Function, n: int, m: int, elbow: bool) -> list[str]:
+    """The kernel's inputs that casadi would fold into the graph's dense end despite hic_law.opaque: constants
+    (copysign(c, c) is c), which casadi re-associates with the other constants there ((c y) k -> (c k) y). The
+    kernel is used only when there are none but those its arithmetic cannot tell from the graph's: zeros
+    (0 x is 0, x + 0 is x, up to the sign of a zero), P B P^T's tip pivot (the tip link's inertia about its axis,
+    a constant for every revolute chain) and the +-1 of J_S (a base joint's axis). Empty: the kernel computes
+    the graph; else the entries, for the generator's note."""
+    out = []
+    exprs = front.call(front.sx_in())  # the outputs' expressions (sx_out gives only their names)
+    for name, k in ports(front, n, m, elbow).items():
+        x, sp = exprs[k], front.sparsity_out(k)
+        for e, (r, c) in enumerate(zip(*sp.get_triplet())):
+            v = x.nz[e]
+            if not v.is_constant():
+                continue
+            value = float(v)
+            if value == 0.0 or (name == "dense_A" and r == c == 0) or (name == "dense_J" and abs(value) == 1.0):
+                continue
+            out.append(f"{name}[{r}, {c}] = {value!r}")
+    return out
+
+
 def tail(public: ca.Function, front: ca.Function, n: int, m: int, elbow: bool) -> Tail:
     """The kernel after the front of `public` (hic_tau): the front's outputs named as public's are written to
     public's outputs, its ports to the kernel's arrays; the kernel writes tau and pivot_min."""
@@ -110,18 +137,20 @@ def tail(public: ca.Function, front: ca.Function, n: int, m: int, elbow: bool) -
             raise ValueError(f"dense: {public.name()} has no input {name!r}")
     io = dict(tau=pub_out.index("tau"), pivot_min=pub_out.index("pivot_min"), w_S=pub_in.index("w_S"),
               bound=pub_in.index("pivot_bound"), value=pub_in.index("mu_fallback"))
-    written = {arr: set() for arr in ("hk_A", "hk_J")}
+    port_arrays = {"dense_A": "hk_A", "dense_J": "hk_J", "dense_hg": "hk_hg", "dense_rhs": "hk_rhs", "dense_g": "hk_g"}
+    written = {arr: set() for name, arr in port_arrays.items() if name in port}
     for k, name in enumerate(front.name_out(i) for i in range(front.n_out())):
-        if name in ("dense_A", "dense_J"):
-            written[arrays[name][0]] |= {int(lv[lv.index("[") + 1:-1]) for lv in lvalues[k]}
-    zero = {arr: sorted(_reads(n, m)[arr] - written[arr]) for arr in written}
-    decls = [f"  casadi_real hk_A[{n * NP}], hk_J[{n * MP}], hk_hg[{n}], hk_rhs[{m}];",
-             "  /* the entries the kernel reads that the front does not write: the upper triangle's and padding "
-             "lanes, J_S's structural zeros */"]
-    for arr, ks in zero.items():
-        decls += [f"  {' '.join(f'{arr}[{k}]=0.;' for k in ks[i:i + 8])}" for i in range(0, len(ks), 8)]
+        if name in port_arrays and port.get(name) == k:
+            written[port_arrays[name]] |= {int(lv[lv.index("[") + 1:-1]) for lv in lvalues[k]}
+    reads = _reads(n, m) | {"hk_hg": set(range(n)), "hk_rhs": set(range(m)), "hk_g": set(range(n))}
+    zero = {arr: sorted(reads[arr] - written[arr]) for arr in written}
+    decls = [f"  casadi_real hk_A[{n * NP}], hk_J[{n * MP}], hk_hg[{n}], hk_rhs[{m}];"]
     if elbow:
         decls.append(f"  casadi_real hk_g[{n}];")
+    decls.append("  /* the entries the kernel reads that the front does not write: the upper triangle's and padding "
+                 "lanes, structural zeros */")
+    for arr, ks in zero.items():
+        decls += [f"  {' '.join(f'{arr}[{k}]=0.;' for k in ks[i:i + 8])}" for i in range(0, len(ks), 8)]
     lines = (["  /* hicgen: the dense end of the law, four lanes at a time (hicgen/codegen/dense.py) */",
               "#if HICGEN_TRIG_LANES == 4"] + kernel(n, m, elbow, io, LANES) + ["#else"]
              + kernel(n, m, elbow, io, 1) + ["#endif"])

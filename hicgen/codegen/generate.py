@@ -163,20 +163,27 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
         cg = ca.CodeGenerator(f"{law}.c", {"with_header": True, "casadi_int": "long long int"})
         for f in named.values():
             cg.add(f)
-        cores = {}
+        cores, dense_kernel, folded = {}, False, []
         for k, f in named.items():  # the bodies that the public functions call, after their vectorized sincos
             # hic_tau: its front, then the dense kernel (hicgen/codegen/dense.py)
             # (the bodies without AVX run hic_tau's whole core: vtrig._dense_wrapper)
+            # (the kernel only where casadi folds none of its inputs into the graph: dense.folds)
             core, hoisted = deriv.core(k)
-            if k == "hic_tau":
-                front, front_hoisted = deriv.hic_front()
+            front, front_hoisted = deriv.hic_front() if k == "hic_tau" else (None, None)
+            if front is not None:
+                folded = dense.folds(front, robot.n, 6, null_task == "elbow")
+            if front is not None and not folded:
                 tail = dense.tail(f, front, robot.n, 6, null_task == "elbow")
                 cores[f.name()] = vtrig.core_spec(f, front, front_hoisted, tail, scalar=(core, hoisted))
                 cg.add(front)
                 cg.add(core)
+                dense_kernel = True
             elif hoisted:
                 cores[f.name()] = vtrig.core_spec(f, core, hoisted)
                 cg.add(core)
+        if folded:
+            print(f"[hicgen] {cfg.name}: hic_tau without the dense kernel (constants casadi would fold into it: "
+                  f"{', '.join(folded[:4])}{' ...' if len(folded) > 4 else ''}); the scalar law in every body")
         cg.generate(str(tmp) + os.sep)
         law_c, law_h = vtrig.wrap((tmp / f"{law}.c").read_text(), (tmp / f"{law}.h").read_text(), cores)
         law_c = guard_arithmetic(internalize_helpers(mark_unused_parameters(law_c)))
@@ -223,6 +230,7 @@ def generate(robot: Robot, primitives_dir: Path, out_dir: Path, primitives_key: 
             functions={k: dict(c_name=f.name(), inputs=_io(f, "in"), outputs=_io(f, "out"),
                                n_instructions=f.n_instructions(), n_instructions_before_cse=before_cse[k],
                                vector_sincos=[f"{f.name_in(i)}[{e}]" for i, e in cores.get(f.name(), {}).get("hoisted", [])],
+                               **({"dense_kernel": dense_kernel} if k == "hic_tau" else {}),
                                sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
                        for k, f in named.items()},
             work=sz, params=params,

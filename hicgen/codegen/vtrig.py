@@ -128,8 +128,6 @@ def check_core(f, core, tail=None) -> None:
     if tail is None and (core.sz_res() > f.sz_res() or core.sz_iw() > f.sz_iw() or core.sz_w() > f.sz_w()):
         raise RuntimeError(f"vtrig: {core.name()} needs more work memory than {f.name()}")
     # a front's body is emit.py's and the kernel's: locals only, no casadi work array
-    if tail is not None and set(tail.res_nnz) != set(range(f.n_out())):
-        raise RuntimeError(f"vtrig: the tail of {core.name()} does not write the outputs of {f.name()}")
 
 
 def core_spec(f, core, hoisted, tail=None, scalar=None) -> dict:
@@ -224,7 +222,7 @@ def _dense_wrapper(body: str, lines: list[str], core_body: str, scalar_body: str
         f"  return hicgen_wide ? {core_body}(a, res, iw, w, mem) : {scalar_body}(a, res, iw, w, mem);", "}",
         f"#if {CLONES_CONDITION}",
         f"__attribute__((target(\"avx2\"))) static int {body}_avx2({_ARGS}) {{",
-        f"  return {body}_wide(arg, res, iw, w, mem, 1);", "}",
+        f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_TRIG_LANES == 4);", "}",
         f"static int {body}_default({_ARGS}) {{",
         f"  return {body}_wide(arg, res, iw, w, mem, HICGEN_DENSE_WIDE);", "}",
         "/* the resolver runs while the loader relocates, before a sanitizer's runtime is up: not instrumented */",
