@@ -259,3 +259,25 @@ def test_every_entry_the_kernel_reads_is_written_first(elbow):
             assert _replay(lines, written | set(zero), w) == [], (n, elbow, w)
         if zero:  # the check sees a missing zero store
             assert _replay(wide, written | set(zero[1:]), dense.LANES) != [], (n, elbow)
+
+
+def test_a_robot_whose_constants_would_fold_gets_the_scalar_law(robot, primitives_dir, tmp_path, monkeypatch):
+    """generate(): where dense.folds names a constant, hic_tau has no kernel in any body, the manifest says so,
+    and the law is still its graph bit for bit (the shipped robots have none: folds is made to name one)."""
+    from hicgen.artifacts import primitives_key
+    from hicgen.codegen.generate import generate
+    from hicgen.controller import Controller, load_controller
+    from test_vtrig import _inputs, _same
+
+    monkeypatch.setattr(dense, "folds", lambda front, n, m, elbow: ["dense_A[1, 0] = 0.1"])
+    gen = tmp_path / "gen"
+    manifest = generate(robot, primitives_dir, gen, primitives_key(robot))
+    assert manifest["functions"]["hic_tau"]["dense_kernel"] is False
+    law = (gen / f"{manifest['prefix']}_law.c").read_text()
+    assert "the dense end of the law" not in law and "_wide(" not in law
+    ctrl, graph = Controller(gen, check_sources=False), load_controller(gen, backend="casadi")
+    rng = np.random.default_rng(8)
+    spec = ctrl.manifest["functions"]["hic_tau"]
+    for trial in range(20):
+        kw = _inputs(spec, rng, trial, robot.n)
+        assert _same(ctrl.law.call("hic_tau", **kw), graph.law.call("hic_tau", **kw)), trial

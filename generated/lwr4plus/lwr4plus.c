@@ -1347,4 +1347,4 @@ const char *lwr4plus_status_name(int bit) {
 size_t lwr4plus_sizeof_controller(void) { return sizeof(lwr4plus_controller); }
 size_t lwr4plus_sizeof_params(void) { return sizeof(lwr4plus_params); }
 uint32_t lwr4plus_abi_version(void) { return 4u; }
-const char *lwr4plus_build_id(void) { return "54ed8f1a1d4d3fe72cb13971e07c9971"; }
+const char *lwr4plus_build_id(void) { return "0713ee3aac83686485e7f5496ab79b7c"; }

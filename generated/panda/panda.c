@@ -1339,4 +1339,4 @@ const char *panda_status_name(int bit) {
 size_t panda_sizeof_controller(void) { return sizeof(panda_controller); }
 size_t panda_sizeof_params(void) { return sizeof(panda_params); }
 uint32_t panda_abi_version(void) { return 4u; }
-const char *panda_build_id(void) { return "c0db039c2a5eecf4c52b5e2f69ecbb55"; }
+const char *panda_build_id(void) { return "9d8801ef6bf0fdcc8dd3daa7252620bb"; }

@@ -1329,4 +1329,4 @@ const char *ur5_status_name(int bit) {
 size_t ur5_sizeof_controller(void) { return sizeof(ur5_controller); }
 size_t ur5_sizeof_params(void) { return sizeof(ur5_params); }
 uint32_t ur5_abi_version(void) { return 4u; }
-const char *ur5_build_id(void) { return "457df46cf3786b5477c0f2cf2ed13ae8"; }
+const char *ur5_build_id(void) { return "dd2ebd0dc81aa2827bbc1bbf50a41056"; }

@@ -137,11 +137,7 @@ def tail(public: ca.Function, front: ca.Function, n: int, m: int, elbow: bool) -
             raise ValueError(f"dense: {public.name()} has no input {name!r}")
     io = dict(tau=pub_out.index("tau"), pivot_min=pub_out.index("pivot_min"), w_S=pub_in.index("w_S"),
               bound=pub_in.index("pivot_bound"), value=pub_in.index("mu_fallback"))
-    port_arrays = {"dense_A": "hk_A", "dense_J": "hk_J", "dense_hg": "hk_hg", "dense_rhs": "hk_rhs", "dense_g": "hk_g"}
-    written = {arr: set() for name, arr in port_arrays.items() if name in port}
-    for k, name in enumerate(front.name_out(i) for i in range(front.n_out())):
-        if name in port_arrays and port.get(name) == k:
-            written[port_arrays[name]] |= {int(lv[lv.index("[") + 1:-1]) for lv in lvalues[k]}
+    written = {arrays[name][0]: {int(lv[lv.index("[") + 1:-1]) for lv in lvalues[k]} for name, k in port.items()}
     reads = _reads(n, m) | {"hk_hg": set(range(n)), "hk_rhs": set(range(m)), "hk_g": set(range(n))}
     zero = {arr: sorted(reads[arr] - written[arr]) for arr in written}
     decls = [f"  casadi_real hk_A[{n * NP}], hk_J[{n * MP}], hk_hg[{n}], hk_rhs[{m}];"]
